@@ -59,6 +59,17 @@ class ThresholdParams(_Frozen):
         meaning="Upper bound on Alg. 1's re-thresholding loop (steps 12-13)",
         source="not in the paper: a bound so that a frame can never loop forever",
     )
+    soft_edge_centroids: bool = _param(
+        True, symbol="-", unit="-", algorithm="2",
+        meaning="Take each isolated blob's centroid over its soft edges (pixels above the "
+        "floor threshold min(w, e_j)) instead of only the pixels above e_d",
+        source="not in the paper: our sub-pixel refinement (docs/mocap.md); False is Alg. 2",
+    )
+    max_blobs: int = _param(
+        64, symbol="-", unit="blobs", algorithm="1, 2", ge=1,
+        meaning="More blobs than this in a frame is flagged TOO_MANY_BLOBS with no markers",
+        source="not in the paper: a guard against glare and a wrong threshold",
+    )
 
 
 class LocateParams(_Frozen):
@@ -83,6 +94,52 @@ class LocateParams(_Frozen):
         meaning="Bin width of the histogram of pixel distance to the centroid (p, q)",
         source="Table I prints 0.5 mm; Alg. 3 step 22 histograms the distance to the image "
         "centroid (p, q), which is in pixels",
+    )
+    skin_to_centre_mm: float = _param(
+        12.5, symbol="-", unit="mm", algorithm="3", ge=0,
+        meaning="Distance from the skin under a marker to the sphere centre (marker radius "
+        "plus base); the 3D centre is the skin point moved this far towards the camera",
+        source="not in the paper: 25 mm spheres sitting on the skin (the simulator's "
+        "default marker); 7 for 14 mm markers",
+    )
+
+
+class CleaningParams(_Frozen):
+    """Sec. III-A, Kalman tracking of interfering reflective objects (not in Table I)."""
+
+    initial_frames: int = _param(
+        0, symbol="-", unit="frames", algorithm="III-A", ge=0,
+        meaning="Bright blobs in this many first frames of a recording are interferers, "
+        "tracked and excluded (for recordings that start on an empty scene)",
+        source="Sec. III-A: 'initial locations of interfering materials in the first frame'; "
+        "0 because sessions start with the subject standing in view: the tracks are then "
+        "seeded from the empty-scene frames of the scene calibration (docs/mocap.md)",
+    )
+    gate_px: float = _param(
+        3.0, symbol="-", unit="px", algorithm="III-A", gt=0,
+        meaning="Search radius around a track's prediction for its measurement",
+        source="not in the paper: heuristic (interferers are static or slow)",
+    )
+    exclusion_margin_px: float = _param(
+        2.0, symbol="-", unit="px", algorithm="III-A", ge=0,
+        meaning="Margin added to a track's region radius for the excluded disc",
+        source="not in the paper: heuristic, covers blur around the interferer",
+    )
+    process_noise_px: float = _param(
+        0.5, symbol="q", unit="px/frame^2", algorithm="III-A", gt=0,
+        meaning="Kalman white-noise acceleration (standard deviation per frame)",
+        source="not in the paper: heuristic",
+    )
+    measurement_noise_px: float = _param(
+        0.5, symbol="R", unit="px", algorithm="III-A", gt=0,
+        meaning="Kalman measurement noise of a track's centroid (standard deviation)",
+        source="not in the paper: heuristic",
+    )
+    max_missed_frames: int = _param(
+        90, symbol="-", unit="frames", algorithm="III-A", ge=0,
+        meaning="A track unseen for longer is dropped (3 s at 30 fps covers occlusion by "
+        "the subject walking past)",
+        source="not in the paper: heuristic",
     )
 
 
@@ -120,13 +177,80 @@ class EventParams(_Frozen):
     )
 
 
+class GaitParams(_Frozen):
+    """Sec. IV-C trajectory analysis: gap filling, resampling, events, passes, stride quality.
+
+    Not in Table I: the paper gives no values, so each ``source`` says where ours come from.
+    """
+
+    max_gap_s: float = _param(
+        0.2, symbol="-", unit="s", algorithm="IV-C gaps", gt=0,
+        meaning="Longest occlusion bridged by a Bezier curve; longer gaps are reported, not filled",
+        source="not in the paper: about a third of a swing phase at normal cadence",
+    )
+    long_gap_frames: int = _param(
+        4, symbol="-", unit="frames", algorithm="IV-C gaps", ge=2,
+        meaning="Gaps of at least this many frames use 4 samples per end for the Bezier control "
+        "points, shorter gaps 2 (the paper's '2nd or 4th' Bezier by occlusion length)",
+        source="not in the paper: our reading, docs/gait.md",
+    )
+    resample_rate_hz: float = _param(
+        100.0, symbol="-", unit="Hz", algorithm="IV-C resample", gt=0,
+        meaning="Rate the trajectories are resampled to before event detection",
+        source="Sec. IV-C: 30 fps to 100 fps",
+    )
+    event_method: str = _param(
+        "alg6_contact", symbol="-", unit="-", algorithm="6",
+        pattern="^(alg6|alg6_contact)$",
+        meaning="Event timing: 'alg6' = crossing of the inflection level, 'alg6_contact' = "
+        "Alg. 6 plateaus with floor-contact extrapolation",
+        source="docs/gait.md: the more accurate of the two in our tests",
+    )
+    contact_band_mm: float = _param(
+        30.0, symbol="-", unit="mm", algorithm="6", gt=0,
+        meaning="Height band above a stance plateau fitted to time floor contact and lift-off",
+        source="not in the paper: the last/first ~50 ms of swing at normal speed",
+    )
+    min_pass_speed_m_s: float = _param(
+        0.15, symbol="-", unit="m/s", algorithm="IV-C passes", gt=0,
+        meaning="Slowest smoothed pelvis speed counted as walking",
+        source="not in the paper: below slow pathological gait (about 0.2-0.4 m/s)",
+    )
+    min_pass_duration_s: float = _param(
+        1.0, symbol="-", unit="s", algorithm="IV-C passes", gt=0,
+        meaning="Shortest walking pass", source="not in the paper: about one stride",
+    )
+    max_heading_change_deg: float = _param(
+        30.0, symbol="-", unit="deg", algorithm="IV-C passes", gt=0, le=180,
+        meaning="Largest deviation of the walking heading from the pass direction before the "
+        "pass is cut (turn)", source="not in the paper",
+    )
+    exclude_end_strides: bool = _param(
+        True, symbol="-", unit="-", algorithm="IV-C passes",
+        meaning="Exclude the first and last stride of each pass (acceleration, deceleration)",
+        source="issue #4",
+    )
+    min_stride_quality: float = _param(
+        0.5, symbol="-", unit="score 0-1", algorithm="IV-C quality", ge=0, le=1,
+        meaning="Strides with a lower quality score are rejected with the reason",
+        source="not in the paper: docs/gait.md, 'Stride quality'",
+    )
+    min_strides_per_side: int = _param(
+        4, symbol="-", unit="strides", algorithm="IV-C report", ge=1,
+        meaning="Fewest accepted strides per side for session statistics to be reported as "
+        "clinically sufficient", source="issue #4: clinical studies want at least 4 per side",
+    )
+
+
 class PipelineParams(_Frozen):
     """All parameters of the pipeline, grouped by algorithm."""
 
     threshold: ThresholdParams = ThresholdParams()
     locate: LocateParams = LocateParams()
+    cleaning: CleaningParams = CleaningParams()
     calibration: CalibrationParams = CalibrationParams()
     events: EventParams = EventParams()
+    gait: GaitParams = GaitParams()
 
 
 def table_rows(params: PipelineParams | None = None) -> list[dict[str, Any]]:

@@ -1,0 +1,149 @@
+"""Paper Sec. III-A: track interfering reflective objects and sensor glints, and exclude them.
+
+Bright blobs seen in the first ``CleaningParams.initial_frames`` frames, before the subject
+walks in, are interferers (reflective materials, lens glints). Each is followed by a
+constant-velocity Kalman filter in the image; a disc around its predicted position is left
+out of detection in every later frame. The filter is our own (four states, textbook
+predict/update) rather than filterpy's: the core then needs no extra dependency, and the
+filter state is a small frozen value the streaming API can carry between frames.
+
+Symbols (filterpy's): state ``x = (u, v, du, dv)`` in px and px/frame, covariance ``P``,
+transition ``F``, process noise ``Q``, measurement ``z = (u, v)`` in px with noise ``R``,
+measurement matrix ``H``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from telegait.mocap.detect import Blobs
+from telegait.params import CleaningParams
+
+_F = np.array([[1.0, 0, 1, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]])
+_H = np.array([[1.0, 0, 0, 0], [0, 1, 0, 0]])
+
+
+@dataclass(frozen=True)
+class Track:
+    """One interferer's Kalman state.
+
+    Attributes
+    ----------
+    x : ndarray of shape (4,)
+        ``(u, v, du, dv)``: image position in px and velocity in px/frame.
+    P : ndarray of shape (4, 4)
+        State covariance.
+    region_radius_px : float
+        Largest region radius measured so far.
+    missed_frames : int
+        Frames since the last measurement.
+    """
+
+    x: NDArray[np.float64]
+    P: NDArray[np.float64]
+    region_radius_px: float
+    missed_frames: int = 0
+
+    @property
+    def uv_px(self) -> NDArray[np.float64]:
+        return self.x[:2]
+
+
+def new_track(uv_px: NDArray[np.float64], region_radius_px: float, params: CleaningParams) -> Track:
+    """A track at rest at ``uv_px``; position known to ``R``, velocity to one gate a frame."""
+    x = np.array([uv_px[0], uv_px[1], 0.0, 0.0])
+    r2 = params.measurement_noise_px**2
+    v2 = params.gate_px**2
+    return Track(x, np.diag([r2, r2, v2, v2]), float(region_radius_px))
+
+
+def predict(track: Track, params: CleaningParams) -> Track:
+    """Kalman predict: ``x = F x``, ``P = F P F^T + Q`` (white-noise acceleration)."""
+    q = params.process_noise_px**2
+    # Discrete white-noise acceleration for dt = 1 frame, per axis [[1/4, 1/2], [1/2, 1]].
+    Q = q * np.array([[0.25, 0, 0.5, 0], [0, 0.25, 0, 0.5], [0.5, 0, 1, 0], [0, 0.5, 0, 1]])
+    return Track(
+        _F @ track.x, _F @ track.P @ _F.T + Q, track.region_radius_px, track.missed_frames + 1
+    )
+
+
+def update(
+    track: Track, z: NDArray[np.float64], region_radius_px: float, params: CleaningParams
+) -> Track:
+    """Kalman update with a measured position ``z`` (px)."""
+    R = np.eye(2) * params.measurement_noise_px**2
+    S = _H @ track.P @ _H.T + R
+    K = track.P @ _H.T @ np.linalg.inv(S)
+    x = track.x + K @ (z - _H @ track.x)
+    P = (np.eye(4) - K @ _H) @ track.P
+    return Track(x, P, max(track.region_radius_px, float(region_radius_px)), 0)
+
+
+def exclusion_discs(
+    tracks: tuple[Track, ...], params: CleaningParams
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Centres (T, 2) and radii (T,) in px of the discs to leave out of detection."""
+    if not tracks:
+        return np.zeros((0, 2)), np.zeros(0)
+    centres = np.array([t.uv_px for t in tracks])
+    radii = np.array([t.region_radius_px + params.exclusion_margin_px for t in tracks])
+    return centres, radii
+
+
+def start_tracks(
+    blobs: Blobs, tracks: tuple[Track, ...], params: CleaningParams
+) -> tuple[Track, ...]:
+    """Add a track for every blob not already within the gate of one (initial frames)."""
+    out = list(tracks)
+    for uv, radius in zip(blobs.uv_px, blobs.region_radius_px, strict=True):
+        if all(math.dist(uv, t.uv_px) > params.gate_px for t in out):
+            out.append(new_track(uv, radius, params))
+    return tuple(out)
+
+
+def measure_tracks(
+    ir: NDArray[np.uint16], threshold_ir: float, tracks: tuple[Track, ...], params: CleaningParams
+) -> tuple[Track, ...]:
+    """Predict every track, then update it from the bright pixels inside its gate.
+
+    A track's measurement is the ``P - e_d``-weighted centroid of the pixels above
+    ``threshold_ir`` within ``gate_px + region_radius_px`` of the prediction. Tracks unseen
+    for more than ``max_missed_frames`` are dropped.
+
+    Parameters
+    ----------
+    ir : ndarray of shape (H, W), uint16
+    threshold_ir : float
+    tracks : tuple of Track
+    params : CleaningParams
+
+    Returns
+    -------
+    tuple of Track
+    """
+    out = []
+    height, width = ir.shape
+    for track in tracks:
+        track = predict(track, params)
+        u, v = track.uv_px
+        reach = params.gate_px + track.region_radius_px
+        c0, c1 = max(int(u - reach), 0), min(int(u + reach) + 2, width)
+        r0, r1 = max(int(v - reach), 0), min(int(v + reach) + 2, height)
+        if c0 < c1 and r0 < r1:
+            window = ir[r0:r1, c0:c1].astype(np.float64) - threshold_ir
+            rows, cols = np.mgrid[r0:r1, c0:c1]
+            bright = (window > 0) & (np.hypot(cols - u, rows - v) <= reach)
+            if bright.any():
+                weight = window[bright]
+                z = np.array(
+                    [np.sum(cols[bright] * weight), np.sum(rows[bright] * weight)]
+                ) / np.sum(weight)
+                radius = float(np.max(np.hypot(cols[bright] - z[0], rows[bright] - z[1])))
+                track = update(track, z, radius, params)
+        if track.missed_frames <= params.max_missed_frames:
+            out.append(track)
+    return tuple(out)

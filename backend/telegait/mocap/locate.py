@@ -1,0 +1,267 @@
+"""Paper Alg. 3: a marker's depth from the skin around its depth hole, then camera space.
+
+A retro-reflective marker leaves a hole (depth 0) in the depth image, so its depth is
+recovered from the valid pixels of the rectangle ``(p, q) +- (r_r + D_0)`` around it: they
+are split into depth layers no wider than ``W`` (the "Max-Min width"), the cluster mode
+``m`` picks one layer, the layer is histogrammed with bin width ``D_1``, sparse bins are
+dropped, and each remaining bin contributes the mean depth of its pixels at the most
+common distance (bins of ``D_2``) from the centroid. Our reading of the ambiguous steps is
+in docs/mocap.md, "Alg. 3".
+
+The depth so found is that of the **skin** around the marker. :func:`locate_markers` maps
+``(p, q, z)`` to camera space with the intrinsics and lens distortion (the raw *surface*
+point on the centroid's viewing ray) and moves it towards the camera along that ray by the
+skin-to-centre distance, giving the sphere **centre** (our addition; see docs/mocap.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntFlag
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from telegait.mocap.camera import CameraModel, undistort_pixels
+from telegait.params import LocateParams
+
+ClusterMode = Literal["normal", "top", "bottom"]
+CLUSTER_MODES: tuple[ClusterMode, ...] = ("normal", "top", "bottom")
+# A depth layer of this many pixels or fewer is sensor noise (Alg. 3 steps 5-6).
+_NOISE_LAYER_PX = 2
+
+
+class MarkerFlag(IntFlag):
+    """Per-marker quality flags (a bit set; 0 means a clean detection)."""
+
+    NO_DEPTH = 1
+    """No valid depth around the marker: the 3D position is NaN."""
+    AT_IMAGE_EDGE = 2
+    """The depth window of Alg. 3 step 1 was cut by the image border."""
+    DEPTH_FALLBACK = 4
+    """Every histogram bin was sparse (steps 17-20); the layer's median depth is used."""
+
+
+@dataclass(frozen=True)
+class DepthEstimate:
+    """Alg. 3's depth for one marker: ``z_mm`` (NaN if none) and its flags."""
+
+    z_mm: float
+    flags: MarkerFlag
+
+
+def recover_depth(
+    depth_mm: NDArray[np.uint16],
+    uv_px: tuple[float, float],
+    radius_px: float,
+    region_radius_px: float,
+    mode: ClusterMode,
+    params: LocateParams,
+) -> DepthEstimate:
+    """Alg. 3 steps 1-25: the skin depth around one marker.
+
+    Parameters
+    ----------
+    depth_mm : ndarray of shape (H, W), uint16
+        Depth frame (0 = no reading).
+    uv_px : (float, float)
+        Centroid ``(p, q)`` from Alg. 2, pixels.
+    radius_px, region_radius_px : float
+        ``r_m`` and ``r_r`` from Alg. 2, pixels.
+    mode : {"normal", "top", "bottom"}
+        Cluster mode ``m``.
+    params : LocateParams
+        ``W``, ``D_0``, ``D_1``, ``D_2``.
+
+    Returns
+    -------
+    DepthEstimate
+
+    Examples
+    --------
+    >>> depth = np.full((424, 512), 2000, np.uint16); depth[99:102, 199:202] = 0
+    >>> recover_depth(depth, (200.0, 100.0), 1.0, 1.5, "normal", LocateParams()).z_mm
+    2000.0
+    """
+    if mode not in CLUSTER_MODES:
+        raise ValueError(f"mode must be one of {CLUSTER_MODES}, got {mode!r}")
+    p, q = uv_px
+    half = region_radius_px + params.recovery_resolution_px
+    height, width = depth_mm.shape
+    c0, c1 = math.ceil(p - half), math.floor(p + half) + 1
+    r0, r1 = math.ceil(q - half), math.floor(q + half) + 1
+    flags = MarkerFlag(0)
+    if c0 < 0 or r0 < 0 or c1 > width or r1 > height:
+        flags |= MarkerFlag.AT_IMAGE_EDGE
+        c0, r0, c1, r1 = max(c0, 0), max(r0, 0), min(c1, width), min(r1, height)
+    window = depth_mm[r0:r1, c0:c1]
+    valid = window > 0
+    values = window[valid].astype(np.float64)
+    if values.size == 0:
+        return DepthEstimate(float("nan"), flags | MarkerFlag.NO_DEPTH)
+    rows, cols = np.nonzero(valid)
+    dist_px = np.hypot(cols + c0 - p, rows + r0 - q)
+    t0, t1 = _layer_bounds(np.sort(values), mode, params.max_min_width_mm)
+    in_layer = (values >= t0) & (values <= t1)
+    values, dist_px = values[in_layer], dist_px[in_layer]
+    # Steps 16-20: depth histogram, sparse bins dropped.
+    depth_bin = ((values - t0) // params.depth_resolution_mm).astype(np.intp)
+    counts = np.bincount(depth_bin)
+    occupied = counts > 0
+    n_bins = int(np.count_nonzero(occupied))
+    side_px = 2 * half
+    d0 = params.recovery_resolution_px
+    sparse = (counts < min((radius_px + d0) ** 2, side_px**2 / n_bins + d0)) & (
+        counts < min(d0, values.size / n_bins)
+    )
+    kept = occupied & ~sparse
+    if not kept.any():
+        return DepthEstimate(float(np.median(values)), flags | MarkerFlag.DEPTH_FALLBACK)
+    # Steps 21-23: in each bin, the mean depth at the most common distance to (p, q).
+    dist_bin = (dist_px // params.distance_resolution_px).astype(np.intp)
+    n_dist = int(dist_bin.max()) + 1
+    key = depth_bin * n_dist + dist_bin
+    grid_shape = (len(counts), n_dist)
+    pair_count = np.bincount(key, minlength=grid_shape[0] * n_dist).reshape(grid_shape)
+    pair_sum = np.bincount(key, values, grid_shape[0] * n_dist).reshape(grid_shape)
+    mode_bin = np.argmax(pair_count, axis=1)  # ties: nearest the centroid
+    rows_k = np.flatnonzero(kept)
+    epsilon = pair_sum[rows_k, mode_bin[rows_k]] / pair_count[rows_k, mode_bin[rows_k]]
+    # Step 25: bins weighted by their pixel counts.
+    weights = counts[rows_k]
+    return DepthEstimate(float(np.sum(epsilon * weights) / np.sum(weights)), flags)
+
+
+def _layer_bounds(
+    sorted_mm: NDArray[np.float64], mode: ClusterMode, width_mm: float
+) -> tuple[float, float]:
+    """Steps 2-15: the depth range ``[T_0, T_1]`` of the layer the cluster mode picks.
+
+    The sorted depths are cut greedily into layers: a layer starts at its smallest value
+    and holds the values less than ``W`` beyond it. Layers of at most two pixels are noise
+    (mixed pixels at the hole's rim, flying pixels at silhouettes) unless nothing else is
+    left. ``normal`` takes the nearest layer, ``top`` the most populated one (an occluder
+    covering the top of the window is the smaller surface), ``bottom`` the farthest one,
+    ending at its largest value (``T_1 = max, T_0 = T_1 - W``).
+    """
+    starts = []
+    sizes = []
+    i = 0
+    n = sorted_mm.size
+    while i < n:
+        j = int(np.searchsorted(sorted_mm, sorted_mm[i] + width_mm, side="left"))
+        starts.append(i)
+        sizes.append(j - i)
+        i = j
+    layers = [k for k, size in enumerate(sizes) if size > _NOISE_LAYER_PX]
+    if not layers:
+        layers = list(range(len(sizes)))
+    if mode == "normal":
+        k = layers[0]
+    elif mode == "top":
+        k = max(layers, key=lambda idx: sizes[idx])
+    else:
+        k = layers[-1]
+        t1 = float(sorted_mm[starts[k] + sizes[k] - 1])
+        return t1 - width_mm, t1
+    t0 = float(sorted_mm[starts[k]])
+    return t0, t0 + width_mm
+
+
+@dataclass(frozen=True)
+class MarkerPositions:
+    """Camera-space positions of K markers (see :mod:`telegait.mocap.camera`).
+
+    Attributes
+    ----------
+    surface_xyz_mm : ndarray of shape (K, 3)
+        Alg. 3's raw estimate: the skin depth on the centroid's viewing ray.
+    centre_xyz_mm : ndarray of shape (K, 3)
+        The sphere centre: the surface point moved towards the camera along the ray by
+        ``LocateParams.skin_to_centre_mm``. NaN rows where there was no depth.
+    flags : ndarray of shape (K,), int
+        :class:`MarkerFlag` bits.
+    """
+
+    surface_xyz_mm: NDArray[np.float64]
+    centre_xyz_mm: NDArray[np.float64]
+    flags: NDArray[np.int64]
+
+
+def locate_markers(
+    depth_mm: NDArray[np.uint16],
+    uv_px: NDArray[np.float64],
+    radius_px: NDArray[np.float64],
+    region_radius_px: NDArray[np.float64],
+    modes: tuple[ClusterMode, ...] | ClusterMode,
+    camera: CameraModel,
+    params: LocateParams,
+) -> MarkerPositions:
+    """Alg. 3 for K markers, mapped to camera space (step 26).
+
+    Parameters
+    ----------
+    depth_mm : ndarray of shape (H, W), uint16
+    uv_px : ndarray of shape (K, 2)
+        Centroids in the distorted image, pixels.
+    radius_px, region_radius_px : ndarray of shape (K,)
+    modes : cluster mode, or a tuple of K of them
+    camera : CameraModel
+    params : LocateParams
+
+    Returns
+    -------
+    MarkerPositions
+    """
+    k = len(uv_px)
+    if isinstance(modes, str):
+        modes = (modes,) * k
+    if len(modes) != k:
+        raise ValueError(f"modes must hold one cluster mode per marker ({k}), got {len(modes)}")
+    z = np.full(k, np.nan)
+    flags = np.zeros(k, np.int64)
+    for i in range(k):
+        est = recover_depth(
+            depth_mm,
+            (float(uv_px[i, 0]), float(uv_px[i, 1])),
+            float(radius_px[i]),
+            float(region_radius_px[i]),
+            modes[i],
+            params,
+        )
+        z[i] = est.z_mm
+        flags[i] = int(est.flags)
+    surface, centre = camera_space(camera, uv_px.reshape(k, 2), z, params)
+    return MarkerPositions(surface, centre, flags)
+
+
+def camera_space(
+    camera: CameraModel,
+    uv_px: NDArray[np.float64],
+    z_mm: NDArray[np.float64],
+    params: LocateParams,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Step 26 and the radius correction: ``(p, q, z)`` to camera space.
+
+    Parameters
+    ----------
+    camera : CameraModel
+    uv_px : ndarray of shape (K, 2)
+        Centroids in the distorted image (undistorted here, then back-projected).
+    z_mm : ndarray of shape (K,)
+        Skin depth from :func:`recover_depth`; NaN gives NaN rows.
+    params : LocateParams
+
+    Returns
+    -------
+    surface_xyz_mm, centre_xyz_mm : ndarray of shape (K, 3)
+        The skin point on the viewing ray at depth ``z``, and the point
+        ``skin_to_centre_mm`` nearer the camera along the same ray.
+    """
+    xy = undistort_pixels(camera, uv_px)
+    ray = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+    surface = ray * z_mm[:, None]
+    unit = ray / np.linalg.norm(ray, axis=1, keepdims=True)
+    return surface, surface - params.skin_to_centre_mm * unit

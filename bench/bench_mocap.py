@@ -1,0 +1,233 @@
+"""Benchmark of the motion-capture core (paper Tables II and III), one command:
+
+    python bench/bench_mocap.py [--frames N] [--out bench/results/mocap.md]
+
+Runs our adaptive method (cleaning + Algs. 1-3 with sub-pixel soft edges) and the static-
+threshold baseline on simulated sessions (several seeds, subjects, both gaits, both walking
+directions, default realism with an interfering object), then the same as blur, noise and
+distance are turned up. Timing is single-threaded (cv2.setNumThreads(1), OMP/OPENBLAS/MKL
+threads 1), time.perf_counter around the per-frame call, rendering excluded.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import datetime  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import time  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+from telegait.mocap.baseline import static_threshold_frame  # noqa: E402
+from telegait.mocap.pipeline import empty_scene_state, process_frame  # noqa: E402
+from telegait.mocap.scoring import match_frame  # noqa: E402
+from telegait.params import PipelineParams  # noqa: E402
+from telegait.simulate import (  # noqa: E402
+    CalibrationConfig,
+    SessionConfig,
+    simulate_calibration,
+    simulate_session,
+)
+from telegait.simulate.config import SceneConfig, SubjectConfig  # noqa: E402
+
+cv2.setNumThreads(1)
+
+
+@dataclass
+class Tally:
+    visible: int = 0
+    detected: int = 0
+    false_blobs: int = 0
+    frames: int = 0
+    centroid_px: list[float] = field(default_factory=list)
+    error_3d_mm: list[float] = field(default_factory=list)
+    surface_mm: list[float] = field(default_factory=list)
+    time_s: list[float] = field(default_factory=list)
+    per_session_detected: list[float] = field(default_factory=list)
+
+    def add(self, markers, truth, i, elapsed_s):
+        score = match_frame(markers.uv_px, truth.marker_uv_px[i], truth.marker_visible[i])
+        self.visible += score.n_visible
+        self.detected += score.n_detected
+        self.false_blobs += score.n_false
+        self.frames += 1
+        self.time_s.append(elapsed_s)
+        ok = score.marker >= 0
+        self.centroid_px.extend(score.centroid_error_px[ok])
+        centre = markers.centre_xyz_mm[ok]
+        true_centre = truth.marker_xyz_mm[i][score.marker[ok]]
+        err = np.linalg.norm(centre - true_centre, axis=1)
+        self.error_3d_mm.extend(err[np.isfinite(err)])
+        surf = np.linalg.norm(
+            markers.surface_xyz_mm[ok] - truth.marker_base_xyz_mm[i][score.marker[ok]], axis=1
+        )
+        self.surface_mm.extend(surf[np.isfinite(surf)])
+
+    def row(self):
+        c = np.array(self.centroid_px)
+        e = np.array(self.error_3d_mm)
+        s = np.array(self.surface_mm)
+        t = np.array(self.time_s) * 1e3
+        sess = np.array(self.per_session_detected)
+        return {
+            "detected_pct": 100 * self.detected / max(self.visible, 1),
+            "detected_sd": float(np.std(sess)) if len(sess) > 1 else 0.0,
+            "false_per_frame": self.false_blobs / max(self.frames, 1),
+            "recall": [100 * np.mean(c <= b) if len(c) else 0.0 for b in (0.5, 1.5, 2.5)],
+            "median_mm": float(np.median(e)) if len(e) else np.nan,
+            "p95_mm": float(np.percentile(e, 95)) if len(e) else np.nan,
+            "surface_median_mm": float(np.median(s)) if len(s) else np.nan,
+            "t_median_ms": float(np.median(t)),
+            "t_p95_ms": float(np.percentile(t, 95)),
+        }
+
+
+def run_session(config: SessionConfig, frames: int, tallies: dict[str, Tally]):
+    sim = simulate_session(config)
+    truth = sim.truth
+    camera = sim.header.camera_model()
+    params = PipelineParams()
+    calib = simulate_calibration(
+        CalibrationConfig(seed=config.seed, scene=config.scene, realism=config.realism)
+    )
+    empty = [f.ir for _, f in zip(range(10), calib.frames(), strict=False)]
+    state = empty_scene_state(empty, camera, params)
+    before = {k: (t.visible, t.detected) for k, t in tallies.items()}
+    for i, frame in enumerate(sim.frames()):
+        if i >= frames:
+            break
+        t0 = time.perf_counter()
+        ours, state = process_frame(frame.ir, frame.depth_mm, camera, params, state)
+        t1 = time.perf_counter()
+        base = static_threshold_frame(frame.ir, frame.depth_mm, camera, params)
+        t2 = time.perf_counter()
+        tallies["adaptive"].add(ours, truth, i, t1 - t0)
+        tallies["static"].add(base, truth, i, t2 - t1)
+    for k, t in tallies.items():
+        vis, det = t.visible - before[k][0], t.detected - before[k][1]
+        t.per_session_detected.append(100 * det / max(vis, 1))
+
+
+def sessions(n: int):
+    out = []
+    for k in range(n):
+        out.append(
+            SessionConfig(
+                seed=k + 1,
+                gait="normal" if k % 2 == 0 else "hemiparetic",
+                first_direction=1 if (k // 2) % 2 == 0 else -1,
+                subject=SubjectConfig(height_mm=1550.0 + 40.0 * k),
+                scene=SceneConfig(interferer=True),
+            )
+        )
+    return out
+
+
+def table(rows: dict[str, dict]) -> list[str]:
+    lines = [
+        "| Method | Detected (%) | False blobs/frame | Recall β=0.5 | β=1.5 | β=2.5 "
+        "| 3D median (mm) | 3D p95 (mm) | skin median (mm) | t median (ms) | t p95 (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in rows.items():
+        rec = r["recall"]
+        lines.append(
+            f"| {name} | {r['detected_pct']:.2f} ± {r['detected_sd']:.2f} "
+            f"| {r['false_per_frame']:.3f} | {rec[0]:.2f} | {rec[1]:.2f} | {rec[2]:.2f} "
+            f"| {r['median_mm']:.1f} | {r['p95_mm']:.1f} | {r['surface_median_mm']:.1f} "
+            f"| {r['t_median_ms']:.3f} | {r['t_p95_ms']:.3f} |"
+        )
+    return lines
+
+
+def machine() -> str:
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    uname = subprocess.run(["uname", "-a"], capture_output=True, text=True).stdout.strip()
+    return (
+        f"{uname}; CPU {cpu}; {os.cpu_count()} cores; numpy {np.__version__}, cv2 {cv2.__version__}"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sessions", type=int, default=8)
+    ap.add_argument("--frames", type=int, default=300, help="frames per session")
+    ap.add_argument("--sweep-frames", type=int, default=150)
+    ap.add_argument("--out", type=Path, default=Path("bench/results/mocap.md"))
+    args = ap.parse_args()
+    lines = [
+        "# Motion-capture core benchmark (paper Tables II and III)",
+        "",
+        f"- Date: {datetime.datetime.now().isoformat(timespec='seconds')}",
+        f"- Machine: {machine()}",
+        "- One thread: cv2.setNumThreads(1), OMP/OPENBLAS/MKL_NUM_THREADS=1; time per frame "
+        "= cleaning + Alg. 1 + Alg. 2 + Alg. 3 + mapping (`process_frame`), rendering excluded.",
+        f"- Command: `python bench/bench_mocap.py --sessions {args.sessions} --frames "
+        f"{args.frames} --sweep-frames {args.sweep_frames}`",
+        "- Sessions: seeds 1..N, normal/hemiparetic alternating, both directions, subject "
+        "height 1550 + 40k mm, default realism, interfering object on; cleaning seeded from "
+        "10 empty-scene frames of the matching scene calibration. Detection = a one-to-one "
+        "match within 3 px of a visible marker's true projected centre; 3D error = detected "
+        "sphere centre vs true centre; skin = raw surface estimate vs the true skin point.",
+        "",
+        "## Default realism",
+        "",
+    ]
+    tallies = {"adaptive": Tally(), "static": Tally()}
+    for config in sessions(args.sessions):
+        run_session(config, args.frames, tallies)
+    lines += table({k: t.row() for k, t in tallies.items()})
+    lines += [
+        "",
+        "Paper (Tables II and III, 92 experiments): static 91.44 ± 3.52 % detected, recall "
+        "88.12 / 90.84 / 92.10 %; adaptive 98.08 ± 1.08 %, recall 95.86 / 97.32 / 98.04 %; "
+        "1.21 ms (Alg. 1) + 7.72 ms (Alg. 2) per frame on an i7-4710HQ.",
+        "",
+        "## Realism sweeps (2 sessions each)",
+        "",
+    ]
+    sweeps = {
+        "motion_blur": [1.0, 2.0, 4.0],
+        "ir_noise": [1.0, 3.0, 6.0],
+        "depth_noise": [1.0, 3.0, 6.0],
+    }
+    base = sessions(2)
+    for knob, values in sweeps.items():
+        for value in values:
+            tallies = {"adaptive": Tally(), "static": Tally()}
+            for config in base:
+                realism = config.realism.model_copy(update={knob: value})
+                run_session(
+                    config.model_copy(update={"realism": realism}), args.sweep_frames, tallies
+                )
+            lines.append(f"### {knob} = {value}")
+            lines += ["", *table({k: t.row() for k, t in tallies.items()}), ""]
+    for distance in (2500.0, 3500.0, 4000.0):
+        tallies = {"adaptive": Tally(), "static": Tally()}
+        for config in base:
+            scene = config.scene.model_copy(update={"line_distance_mm": distance})
+            run_session(config.model_copy(update={"scene": scene}), args.sweep_frames, tallies)
+        lines.append(f"### walking line at {distance:.0f} mm")
+        lines += ["", *table({k: t.row() for k, t in tallies.items()}), ""]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

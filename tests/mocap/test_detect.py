@@ -1,0 +1,94 @@
+import cv2
+import numpy as np
+import pytest
+from telegait.mocap.detect import InputFrameError, check_frame, detect_blobs, find_candidates
+
+from .handmade import SHAPE, disc_coverage, ir_frame
+
+
+def reference_blobs(ir, threshold):
+    """Alg. 2 on the full frame, written plainly: one blob at a time."""
+    n, labels = cv2.connectedComponents((ir > threshold).astype(np.uint8), connectivity=8)
+    out = []
+    for k in range(1, n):
+        rows, cols = np.nonzero(labels == k)
+        weight = ir[rows, cols].astype(float) - threshold
+        p = np.sum(cols * weight) / weight.sum()
+        q = np.sum(rows * weight) / weight.sum()
+        dist = np.hypot(cols - p, rows - q)
+        out.append((p, q, np.sum(dist * weight) / weight.sum(), dist.max(), len(rows)))
+    return sorted(out, key=lambda b: -b[2])
+
+
+def test_square_blob_has_its_exact_centre():
+    ir = np.zeros(SHAPE, np.uint16)
+    ir[100:103, 200:204] = 60000
+    blobs = detect_blobs(find_candidates(ir, 1000.0), 1000.0)
+    assert blobs.uv_px.tolist() == [[201.5, 101.0]]
+    assert blobs.n_pixels.tolist() == [12]
+    assert blobs.region_radius_px[0] == pytest.approx(np.hypot(1.5, 1.0))
+
+
+def test_weights_are_ir_minus_threshold():
+    ir = np.zeros(SHAPE, np.uint16)
+    ir[50, 60] = 3000  # weight 2000
+    ir[50, 61] = 2000  # weight 1000
+    blobs = detect_blobs(find_candidates(ir, 1000.0), 1000.0)
+    assert blobs.uv_px[0, 0] == pytest.approx((60 * 2000 + 61 * 1000) / 3000)
+    plain = detect_blobs(find_candidates(ir, 1000.0), 1000.0, plain_centroids=True)
+    assert plain.uv_px[0, 0] == pytest.approx(60.5)
+
+
+def test_soft_edges_recover_a_sub_pixel_disc_centre():
+    u, v, r = 200.37, 150.81, 2.2
+    ir = ir_frame([(u, v, r)])
+    candidates = find_candidates(ir, 1000.0)
+    hard = detect_blobs(candidates, 50000.0)
+    soft = detect_blobs(candidates, 50000.0, soft_edges=True)
+    soft_err = np.hypot(*(soft.uv_px[0] - (u, v)))
+    assert soft_err < 0.02
+    assert soft_err < np.hypot(*(hard.uv_px[0] - (u, v)))
+
+
+def test_mosaic_matches_the_full_frame():
+    rng = np.random.default_rng(3)
+    discs = [(rng.uniform(5, 506), rng.uniform(5, 418), rng.uniform(0.6, 4.0)) for _ in range(40)]
+    ir = ir_frame(discs, background=500.0)
+    for threshold in (2000.0, 30000.0, 64000.0):
+        got = detect_blobs(find_candidates(ir, 2000.0), threshold)
+        want = np.array(reference_blobs(ir, threshold))
+        assert len(got) == len(want)
+        np.testing.assert_allclose(got.uv_px, want[:, :2], atol=1e-9)
+        np.testing.assert_allclose(got.radius_px, want[:, 2], atol=1e-9)
+        np.testing.assert_allclose(got.region_radius_px, want[:, 3], atol=1e-9)
+        np.testing.assert_array_equal(got.n_pixels, want[:, 4])
+
+
+def test_excluded_disc_is_left_out():
+    ir = ir_frame([(100.0, 100.0, 2.0), (300.0, 200.0, 2.0)])
+    candidates = find_candidates(ir, 1000.0, np.array([[300.0, 200.0]]), np.array([4.0]))
+    blobs = detect_blobs(candidates, 1000.0)
+    assert len(blobs) == 1
+    assert np.hypot(*(blobs.uv_px[0] - (100, 100))) < 0.05
+
+
+def test_empty_frame_gives_no_blobs():
+    blobs = detect_blobs(find_candidates(np.zeros(SHAPE, np.uint16), 1000.0), 1000.0)
+    assert len(blobs) == 0 and blobs.uv_px.shape == (0, 2)
+
+
+@pytest.mark.parametrize(
+    ("image", "message"),
+    [
+        (np.zeros((424, 511), np.uint16), "shape"),
+        (np.zeros(SHAPE, np.float32), "dtype"),
+        ([[0]], "numpy array"),
+    ],
+)
+def test_bad_frames_are_named(image, message):
+    with pytest.raises(InputFrameError, match=f"ir.*{message}"):
+        check_frame("ir", image, SHAPE)
+
+
+def test_disc_coverage_area():
+    assert disc_coverage(100.2, 80.6, 3.0).sum() == pytest.approx(np.pi * 9, rel=1e-2)

@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from telegait.mocap.camera import CameraModel, project_points
+from telegait.mocap.locate import MarkerFlag, camera_space, locate_markers, recover_depth
+from telegait.params import LocateParams
+
+from .handmade import SHAPE, depth_frame
+
+CAM = CameraModel.kinect_v2_default()
+P = LocateParams()
+
+
+def test_flat_skin_around_a_hole_gives_its_depth():
+    depth = depth_frame(2417, [(200.4, 150.6, 2.0)])
+    est = recover_depth(depth, (200.4, 150.6), 1.3, 2.0, "normal", P)
+    assert est.z_mm == 2417.0 and est.flags == 0
+
+
+def layered_window():
+    """A hole at (100, 100) in a 9x9 window of three surfaces: 1500 mm (6 px, an occluder),
+    2000 mm (most pixels) and 3000 mm (8 px, the background)."""
+    depth = np.zeros(SHAPE, np.uint16)
+    depth[96:105, 96:105] = 2000
+    depth[96, 96:102] = 1500
+    depth[104, 96:104] = 3000
+    depth[99:102, 99:102] = 0
+    return depth
+
+
+@pytest.mark.parametrize(("mode", "want"), [("normal", 1500), ("top", 2000), ("bottom", 3000)])
+def test_cluster_modes_pick_their_layer(mode, want):
+    est = recover_depth(layered_window(), (100.0, 100.0), 1.0, 2.0, mode, P)
+    assert est.z_mm == want
+
+
+def test_two_noise_pixels_in_front_are_skipped():
+    depth = depth_frame(2000, [(100.0, 100.0, 1.0)])
+    depth[97, 97] = depth[103, 103] = 900  # flying pixels
+    assert recover_depth(depth, (100.0, 100.0), 1.0, 1.5, "normal", P).z_mm == 2000.0
+
+
+def test_depth_is_the_count_weighted_mean_of_the_bins():
+    # Two 5 mm bins, each with a single depth value: z is their count-weighted mean.
+    depth = np.zeros(SHAPE, np.uint16)
+    depth[97:104, 97:104] = 2001
+    depth[97:104, 97] = 2007
+    depth[99:102, 99:102] = 0
+    n_far, n_near = 7, 49 - 9 - 7
+    want = (2001 * n_near + 2007 * n_far) / (n_near + n_far)
+    est = recover_depth(depth, (100.0, 100.0), 1.0, 1.5, "normal", P)
+    assert est.z_mm == pytest.approx(want)
+
+
+def test_all_zero_depth_is_flagged_not_raised():
+    est = recover_depth(np.zeros(SHAPE, np.uint16), (100.0, 100.0), 1.0, 2.0, "normal", P)
+    assert np.isnan(est.z_mm) and est.flags & MarkerFlag.NO_DEPTH
+
+
+def test_window_cut_by_the_border_is_flagged():
+    depth = np.full(SHAPE, 2000, np.uint16)
+    depth[0:2, 0:2] = 0
+    est = recover_depth(depth, (0.5, 0.5), 1.0, 1.5, "normal", P)
+    assert est.z_mm == 2000.0 and est.flags & MarkerFlag.AT_IMAGE_EDGE
+
+
+def test_unknown_mode_is_an_error():
+    with pytest.raises(ValueError, match="mode"):
+        recover_depth(layered_window(), (100.0, 100.0), 1.0, 2.0, "middle", P)
+
+
+points = st.tuples(st.floats(-1500, 1500), st.floats(-1200, 1200), st.floats(500, 4500)).filter(
+    lambda p: abs(p[0]) < 0.6 * p[2] and abs(p[1]) < 0.5 * p[2]
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(points, st.floats(0, 15))
+def test_projecting_then_locating_gives_the_point_back(point, offset_mm):
+    """Mapping property: a sphere centre ``c`` whose skin lies ``offset`` behind it on the
+    viewing ray is found again from its projection and the skin depth."""
+    c = np.array(point)
+    unit = c / np.linalg.norm(c)
+    skin = c + offset_mm * unit
+    uv = project_points(CAM, c)[None]
+    depth = np.zeros(SHAPE, np.uint16)
+    params = LocateParams(skin_to_centre_mm=offset_mm)
+    # locate_markers reads the depth from the frame; a constant frame of the skin's z
+    # would be rounded to mm, so compare against the exact mapping step instead.
+    pos = locate_markers(depth, uv, np.ones(1), np.ones(1), "normal", CAM, params)
+    assert pos.flags[0] & MarkerFlag.NO_DEPTH
+    surface, centre = camera_space(CAM, uv, np.array([skin[2]]), params)
+    np.testing.assert_allclose(surface[0], skin, atol=1e-6)
+    np.testing.assert_allclose(centre[0], c, atol=1e-6)
