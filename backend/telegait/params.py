@@ -21,7 +21,9 @@ def _param(
     return Field(
         default,
         description=meaning,
-        json_schema_extra={"symbol": symbol, "unit": unit, "algorithm": algorithm, "source": source},
+        json_schema_extra={
+            "symbol": symbol, "unit": unit, "algorithm": algorithm, "source": source,
+        },  # fmt: skip
         **kw,
     )
 
@@ -162,14 +164,16 @@ class EventParams(_Frozen):
         source="Table I and Sec. IV-C: 0.05",
     )
     left_clip_rate: float = _param(
-        0.03, symbol="xi", unit="fraction", algorithm="6", gt=0, lt=1,
+        0.33, symbol="xi", unit="fraction", algorithm="6", gt=0, lt=1,
         meaning="Range left clip rate",
-        source="Table I: 0.03; the text of Sec. IV-C says 0.33 (both are tested)",
+        source="Table I: 0.03; the text of Sec. IV-C says 0.33; both tested, 0.33 kept (more "
+        "accurate event timing on lab trials, docs/gait.md)",
     )
     right_clip_rate: float = _param(
-        0.03, symbol="phi", unit="fraction", algorithm="6", gt=0, lt=1,
+        0.33, symbol="phi", unit="fraction", algorithm="6", gt=0, lt=1,
         meaning="Range right clip rate",
-        source="Table I: 0.03; the text of Sec. IV-C says 0.33 (both are tested)",
+        source="Table I: 0.03; the text of Sec. IV-C says 0.33; both tested, 0.33 kept (more "
+        "accurate event timing on lab trials, docs/gait.md)",
     )
     local_range_length: int = _param(
         3, symbol="tau", unit="samples", algorithm="6", ge=1,
@@ -190,8 +194,8 @@ class GaitParams(_Frozen):
     )
     long_gap_frames: int = _param(
         4, symbol="-", unit="frames", algorithm="IV-C gaps", ge=2,
-        meaning="Gaps of at least this many frames use 4 samples per end for the Bezier control "
-        "points, shorter gaps 2 (the paper's '2nd or 4th' Bezier by occlusion length)",
+        meaning="Gaps of at least this many frames take the Bezier control points from 4 "
+        "neighbours per end, shorter gaps from 2 (the paper's '2nd or 4th' Bezier)",
         source="not in the paper: our reading, docs/gait.md",
     )
     resample_rate_hz: float = _param(

@@ -1,0 +1,419 @@
+"""The entry point of the trajectory-level gait analysis: labelled trajectories -> GaitReport.
+
+Steps (Sec. IV-C; docs/gait.md): Bezier gap filling, resampling to 100 Hz, walking passes,
+events per foot (Alg. 6), strides with spatiotemporal values and Perry's phases, stride quality
+and rejection, sagittal angles, cycle normalisation, ROM, gait profile, session statistics.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+from numpy.typing import NDArray
+
+from telegait.gait.cycles import CYCLE_PCT, normalise_cycle, range_of_motion_deg
+from telegait.gait.events import FootEvents, detect_events
+from telegait.gait.gaps import fill_gaps
+from telegait.gait.kinematics import ANGLES, sagittal_angles_deg, segment_angles_rad
+from telegait.gait.passes import WalkingPass, Walkway, find_passes, outside_walkway_fraction
+from telegait.gait.profile import (
+    NORMATIVE_FILE,
+    gait_profile_score_deg,
+    gait_variable_score_deg,
+    normative_reference,
+)
+from telegait.gait.quality import stride_quality
+from telegait.gait.report import (
+    CycleCurve,
+    GaitReport,
+    GapReport,
+    PassReport,
+    SideReport,
+    Statistic,
+    StrideResult,
+)
+from telegait.gait.resample import resample
+from telegait.gait.spatiotemporal import Contact, Stride, build_strides, stable_position_mm
+from telegait.gait.trajectories import SEGMENT_MARKERS, SIDES, MarkerTrajectories
+from telegait.params import GaitParams, PipelineParams
+
+_SI_METRICS = ("step_length_mm", "stride_length_mm", "step_time_s", "stance_pct", "swing_pct")
+_STAT_UNITS = {
+    "stride_time_s": "s",
+    "stance_s": "s",
+    "swing_s": "s",
+    "stance_pct": "% cycle",
+    "swing_pct": "% cycle",
+    "initial_double_support_s": "s",
+    "terminal_double_support_s": "s",
+    "double_support_s": "s",
+    "double_support_pct": "% cycle",
+    "step_length_mm": "mm",
+    "step_time_s": "s",
+    "stride_length_mm": "mm",
+    "speed_m_s": "m/s",
+}
+
+
+def prepare_trajectories(
+    trajectories: MarkerTrajectories, params: GaitParams
+) -> tuple[MarkerTrajectories, list[GapReport]]:
+    """Fill gaps (Bezier) and resample to ``params.resample_rate_hz``.
+
+    Returns the resampled trajectories (``filled`` True where a sample depends on a filled one)
+    and the gap list.
+    """
+    xyz, filled, gaps = fill_gaps(
+        trajectories.t_s,
+        trajectories.xyz_mm,
+        trajectories.marker_names,
+        max_gap_s=params.max_gap_s,
+        long_gap_frames=params.long_gap_frames,
+    )
+    filled |= trajectories.filled
+    t_out, xyz_out = resample(trajectories.t_s, xyz, params.resample_rate_hz)
+    f_out = np.stack(
+        [
+            np.interp(t_out, trajectories.t_s, filled[:, m].astype(float)) > 1e-6
+            for m in range(filled.shape[1])
+        ],
+        axis=1,
+    )
+    report = [
+        GapReport(
+            marker=g.marker,
+            start_s=g.start_s,
+            end_s=g.end_s,
+            n_frames=g.n_frames,
+            filled=g.filled,
+            reason=g.reason,
+        )
+        for g in gaps
+    ]
+    return trajectories.with_xyz(t_out, xyz_out, f_out), report
+
+
+def _statistic(values: list[float], unit: str, reason_if_empty: str) -> Statistic:
+    v = [float(x) for x in values if x is not None and np.isfinite(x)]
+    if not v:
+        return Statistic(unit=unit, reason=reason_if_empty)
+    mean = float(np.mean(v))
+    sd = float(np.std(v, ddof=1)) if len(v) > 1 else None
+    cv = 100.0 * sd / abs(mean) if sd is not None and mean != 0 else None
+    return Statistic(
+        unit=unit,
+        n=len(v),
+        mean=mean,
+        sd=sd,
+        cv_pct=cv,
+        values=v,
+        reason=None if len(v) > 1 else "one value: no SD",
+    )
+
+
+def _failed(
+    params: PipelineParams,
+    subject: str | None,
+    reason: str,
+    gaps: list[GapReport] | None = None,
+    passes: list[PassReport] | None = None,
+) -> GaitReport:
+    return GaitReport(
+        params=params,
+        subject=subject,
+        status="failed",
+        reasons=[reason],
+        event_method=params.gait.event_method,
+        gaps=gaps or [],
+        passes=passes or [],
+    )
+
+
+def analyse_trajectories(
+    trajectories: MarkerTrajectories,
+    *,
+    params: PipelineParams | None = None,
+    subject: str | None = None,
+    walkway: Walkway | None = None,
+) -> GaitReport:
+    """Gait analysis of labelled marker trajectories.
+
+    Parameters
+    ----------
+    trajectories : MarkerTrajectories
+        Labelled sagittal-12 markers (at least R_/L_ HEEL and TOE; all six per side for angles),
+        any frame rate, NaN = missing.
+    params : PipelineParams, optional
+        Defaults to ``PipelineParams()``; stored in the report.
+    subject : str, optional
+    walkway : Walkway, optional
+        The calibrated walking line; passes outside it are refused.
+
+    Returns
+    -------
+    GaitReport
+        ``status`` "ok", "insufficient" (fewer than ``min_strides_per_side`` strides on a side)
+        or "failed" (nothing measurable), with the reasons.
+    """
+    params = params or PipelineParams()
+    if not isinstance(trajectories, MarkerTrajectories):
+        raise TypeError("trajectories must be a MarkerTrajectories")
+    gp = params.gait
+    missing = [
+        f"{s}_{m}" for s in SIDES for m in ("HEEL", "TOE") if not trajectories.has(f"{s}_{m}")
+    ]
+    if missing:
+        return _failed(params, subject, f"markers needed for gait events are missing: {missing}")
+    tr, gaps = prepare_trajectories(trajectories, gp)
+    passes = find_passes(
+        tr,
+        min_speed_m_s=gp.min_pass_speed_m_s,
+        min_duration_s=gp.min_pass_duration_s,
+        max_heading_change_deg=gp.max_heading_change_deg,
+    )
+    pass_reports = []
+    usable: list[tuple[int, WalkingPass]] = []
+    for i, p in enumerate(passes):
+        reason = None
+        if walkway is not None:
+            frac = outside_walkway_fraction(tr, p, walkway)
+            if frac > 0.5:
+                reason = f"subject outside the calibrated walking line for {100 * frac:.0f}% "
+                reason += "of the pass"
+        pass_reports.append(
+            PassReport(
+                index=i,
+                start_s=p.start_s,
+                end_s=p.end_s,
+                direction=p.e_fwd.tolist(),
+                speed_m_s=p.speed_m_s,
+                max_lateral_mm=p.max_lateral_mm,
+                used=reason is None,
+                reason=reason,
+            )
+        )
+        if reason is None:
+            usable.append((i, p))
+    if not passes:
+        return _failed(
+            params,
+            subject,
+            "no walking pass found (the subject never walked "
+            f"faster than {gp.min_pass_speed_m_s} m/s for {gp.min_pass_duration_s} s)",
+            gaps,
+        )
+    if not usable:
+        return _failed(
+            params,
+            subject,
+            "no usable walking pass: " + "; ".join(r.reason or "" for r in pass_reports),
+            gaps,
+            pass_reports,
+        )
+
+    events = {
+        s: detect_events(
+            tr.t_s,
+            tr.height_mm(f"{s}_HEEL"),
+            tr.height_mm(f"{s}_TOE"),
+            params.events,
+            method=gp.event_method,
+            contact_band_mm=gp.contact_band_mm,
+        )
+        for s in SIDES
+    }
+    has_angles = all(tr.has(f"{s}_{m}") for s in SIDES for m in SEGMENT_MARKERS)
+    results: list[StrideResult] = []
+    curves: dict[str, dict[str, list[NDArray[np.float64]]]] = {
+        s: {a: [] for a in ANGLES} for s in SIDES
+    }
+    for i, p in usable:
+        per_side = {s: _contacts(tr, events[s], p, s) for s in SIDES}
+        angles = {s: sagittal_angles_deg(tr, s, p.e_fwd) for s in SIDES} if has_angles else None
+        for s in SIDES:
+            o = "L" if s == "R" else "R"
+            kin = {}
+            if has_angles:
+                ankle = {x: tr.marker(f"{x}_ANKLE") @ p.e_fwd for x in SIDES}
+                kin = dict(
+                    t_s=tr.t_s,
+                    ankle_lead_mm=ankle[s] - ankle[o],
+                    shank_rad=segment_angles_rad(tr, s, p.e_fwd)["shank"],
+                )
+            strides = build_strides(
+                s, i, per_side[s], events[s].toe_off_s, per_side[o], events[o].toe_off_s, **kin
+            )
+            for n, st in enumerate(strides):
+                results.append(_judge(tr, st, p, n, len(strides), gp, angles, curves))
+    return _summarise(params, subject, gaps, pass_reports, results, curves, has_angles)
+
+
+def _contacts(tr: MarkerTrajectories, ev: FootEvents, p: WalkingPass, side: str) -> list[Contact]:
+    heel = tr.marker(f"{side}_HEEL")
+    out = []
+    for hs, rise, (a, b) in zip(ev.heel_strike_s, ev.heel_rise_s, ev.heel_plateaus, strict=True):
+        if p.start_s <= hs <= p.end_s:
+            out.append(
+                Contact(float(hs), float(rise), stable_position_mm(tr.t_s, heel, a, b, p.e_fwd))
+            )
+    return out
+
+
+def _judge(
+    tr: MarkerTrajectories,
+    st: Stride,
+    p: WalkingPass,
+    n: int,
+    n_strides: int,
+    gp: GaitParams,
+    angles: dict[str, dict[str, NDArray[np.float64]]] | None,
+    curves: dict[str, dict[str, list[NDArray[np.float64]]]],
+) -> StrideResult:
+    reasons = list(st.reasons)
+    if gp.exclude_end_strides and n == 0:
+        reasons.insert(0, "first stride of the pass")
+    if gp.exclude_end_strides and n == n_strides - 1:
+        reasons.insert(0, "last stride of the pass")
+    comps, problems = stride_quality(tr, st.side, st.hs_s, st.next_hs_s, p.e_fwd)
+    score = min(comps.values())
+    if score < gp.min_stride_quality:
+        low = gp.min_stride_quality
+        weak = [pr for v, pr in zip(comps.values(), problems, strict=True) if v < low]
+        reasons.append(f"low quality: {score:.2f} < {gp.min_stride_quality}; " + "; ".join(weak))
+    rom: dict[str, float | None] = {}
+    stride_curves = {}
+    if angles is not None:
+        for a in ANGLES:
+            c = normalise_cycle(tr.t_s, angles[st.side][a], st.hs_s, st.next_hs_s)
+            rom[a] = None if c is None else range_of_motion_deg(c)
+            if c is not None:
+                stride_curves[a] = c
+    accepted = not reasons
+    if accepted:
+        for a, c in stride_curves.items():
+            curves[st.side][a].append(c)
+    return StrideResult(
+        side=st.side,
+        pass_index=st.pass_index,
+        heel_strike_s=st.hs_s,
+        next_heel_strike_s=st.next_hs_s,
+        toe_off_s=st.to_s,
+        opposite_toe_off_s=st.opp_to_s,
+        opposite_heel_strike_s=st.opp_hs_s,
+        values=st.values,
+        phases_start_pct=st.phases_pct,
+        phase_notes=st.phase_notes,
+        rom_deg=rom,
+        quality=score,
+        quality_components=comps,
+        accepted=accepted,
+        rejection_reasons=reasons,
+    )
+
+
+def _summarise(
+    params: PipelineParams,
+    subject: str | None,
+    gaps: list[GapReport],
+    pass_reports: list[PassReport],
+    results: list[StrideResult],
+    curves: dict[str, dict[str, list[NDArray[np.float64]]]],
+    has_angles: bool,
+) -> GaitReport:
+    gp = params.gait
+    sides: dict[str, SideReport] = {}
+    reasons: list[str] = []
+    all_gvs: list[float] = []
+    for s in SIDES:
+        mine = [r for r in results if r.side == s]
+        used = [r for r in mine if r.accepted]
+        counts = Counter(reason.split(":")[0] for r in mine for reason in r.rejection_reasons)
+        none_reason = "no accepted stride" if not used else "not measured in accepted strides"
+        stats = {
+            k: _statistic([r.values.get(k) for r in used], u, none_reason)
+            for k, u in _STAT_UNITS.items()
+        }
+        side_curves, rom, gvs = {}, {}, {}
+        for a in ANGLES:
+            cs = curves[s][a]
+            if not has_angles:
+                why = "SHO/HIP/KNEE/ANKLE/HEEL/TOE markers needed for angles are missing"
+            else:
+                why = "no accepted stride with a complete angle curve"
+            if cs:
+                arr = np.stack(cs)
+                side_curves[a] = CycleCurve(
+                    n_strides=len(cs),
+                    mean_deg=arr.mean(0).tolist(),
+                    sd_deg=(arr.std(0, ddof=1) if len(cs) > 1 else np.zeros(51)).tolist(),
+                )
+                gvs[a] = gait_variable_score_deg(arr, a)
+                all_gvs.append(gvs[a])
+            else:
+                side_curves[a] = CycleCurve(n_strides=0, reason=why)
+                gvs[a] = None
+            rom[a] = _statistic([range_of_motion_deg(c) for c in cs], "deg", why)
+        vals = [v for v in gvs.values() if v is not None]
+        sufficient = len(used) >= gp.min_strides_per_side
+        if not sufficient:
+            reasons.append(
+                f"{s}: {len(used)} strides used, fewer than "
+                f"{gp.min_strides_per_side} (min_strides_per_side)"
+            )
+        sides[s] = SideReport(
+            side=s,
+            heel_strike_s=sorted(
+                {r.heel_strike_s for r in mine} | {r.next_heel_strike_s for r in mine}
+            ),
+            toe_off_s=sorted({r.toe_off_s for r in mine if r.toe_off_s is not None}),
+            n_strides_detected=len(mine),
+            n_strides_used=len(used),
+            n_strides_rejected=len(mine) - len(used),
+            rejection_counts=dict(counts),
+            sufficient=sufficient,
+            statistics=stats,
+            curves=side_curves,
+            rom_deg=rom,
+            gvs_deg=gvs,
+            gps_deg=gait_profile_score_deg(vals) if len(vals) == len(ANGLES) else None,
+            gps_reason=None if len(vals) == len(ANGLES) else "angle curves missing",
+        )
+    used_all = [r for r in results if r.accepted]
+    steps = [r.values["step_time_s"] for r in used_all if r.values.get("step_time_s")]
+    cadence = _statistic([60.0 / t for t in steps], "steps/min", "no step time measured")
+    speed = _statistic(
+        [r.values.get("speed_m_s") for r in used_all], "m/s", "no stride speed measured"
+    )
+    si: dict[str, float | None] = {}
+    for k in _SI_METRICS:
+        rm, lm = sides["R"].statistics[k].mean, sides["L"].statistics[k].mean
+        si[k] = (
+            200.0 * abs(rm - lm) / (rm + lm)
+            if rm is not None and lm is not None and (rm + lm) != 0
+            else None
+        )
+    if not used_all:
+        status = "failed"
+        reasons.insert(0, "no stride passed the checks (see strides[].rejection_reasons)")
+    else:
+        status = "ok" if all(sides[s].sufficient for s in SIDES) else "insufficient"
+    gps_ok = len(all_gvs) == 2 * len(ANGLES)
+    return GaitReport(
+        params=params,
+        subject=subject,
+        status=status,
+        reasons=reasons,
+        event_method=gp.event_method,
+        normative_reference=NORMATIVE_FILE + ": " + normative_reference()["citation"],
+        cycle_pct=CYCLE_PCT.tolist(),
+        passes=pass_reports,
+        gaps=gaps,
+        strides=results,
+        sides=sides,
+        cadence_steps_min=cadence,
+        walking_speed_m_s=speed,
+        symmetry_index_pct=si,
+        gps_deg=gait_profile_score_deg(all_gvs) if gps_ok else None,
+        gps_reason=None if gps_ok else "angle curves missing on a side",
+    )

@@ -1,0 +1,154 @@
+"""Walking passes: where the subject walks straight, and in which direction (Sec. IV-C).
+
+The pelvis point (the mean of the HIP markers, or of all markers when there are none) is
+smoothed over ``_SMOOTH_S`` and differentiated in the floor plane. Samples faster than
+``min_pass_speed_m_s`` are walking; a pass grows from the first walking sample while the heading
+stays within ``max_heading_change_deg`` of the pass's initial heading, so a turn ends a pass.
+Passes shorter than ``min_pass_duration_s`` are dropped. The direction of progression ``e_fwd``
+is the pass's horizontal displacement, normalised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import uniform_filter1d
+
+from telegait.gait.gaps import find_gaps
+from telegait.gait.trajectories import MarkerTrajectories, horizontal
+
+_SMOOTH_S = 0.5
+_HEADING_REF_S = 0.3
+
+
+@dataclass(frozen=True)
+class WalkingPass:
+    """One straight walking pass: time span, direction of progression and straightness."""
+
+    start_s: float
+    end_s: float
+    e_fwd: NDArray[np.float64]
+    speed_m_s: float
+    max_lateral_mm: float
+
+
+@dataclass(frozen=True)
+class Walkway:
+    """The calibrated walking line on the floor (from scene calibration, Alg. 4).
+
+    ``start_mm`` and ``end_mm`` (3,) are its end points; ``half_width_mm`` the corridor half
+    width. A pass whose pelvis is outside the corridor for more than half its duration is refused.
+    """
+
+    start_mm: NDArray[np.float64]
+    end_mm: NDArray[np.float64]
+    half_width_mm: float
+
+
+def pelvis_mm(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
+    """Pelvis reference point (F, 3): mean of R_HIP and L_HIP, else of all markers, mm."""
+    names = [n for n in ("R_HIP", "L_HIP") if trajectories.has(n)]
+    cols = [trajectories.index(n) for n in names] or list(range(len(trajectories.marker_names)))
+    pts = trajectories.xyz_mm[:, cols]
+    count = np.sum(np.all(np.isfinite(pts), axis=2), axis=1)
+    total = np.nansum(pts, axis=1)
+    out = np.full((trajectories.n_frames, 3), np.nan)
+    ok = count > 0
+    out[ok] = total[ok] / count[ok, None]
+    return out
+
+
+def _smooth(t_s: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Moving average over about ``_SMOOTH_S`` of (F, 3) samples, NaN-aware."""
+    dt = float(np.median(np.diff(t_s)))
+    size = max(1, round(_SMOOTH_S / dt))
+    ok = np.all(np.isfinite(x), axis=1).astype(np.float64)
+    num = uniform_filter1d(np.where(ok[:, None] > 0, x, 0.0), size, axis=0, mode="nearest")
+    den = uniform_filter1d(ok, size, mode="nearest")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den[:, None] > 0.5, num / den[:, None], np.nan)
+
+
+def find_passes(
+    trajectories: MarkerTrajectories,
+    *,
+    min_speed_m_s: float,
+    min_duration_s: float,
+    max_heading_change_deg: float,
+) -> list[WalkingPass]:
+    """Straight walking passes of a session.
+
+    Parameters
+    ----------
+    trajectories : MarkerTrajectories
+    min_speed_m_s, min_duration_s, max_heading_change_deg : float
+        See :class:`telegait.params.GaitParams`.
+
+    Returns
+    -------
+    list of WalkingPass
+        In time order; empty when the subject never walks.
+    """
+    t = trajectories.t_s
+    n = trajectories.floor_normal
+    p = horizontal(_smooth(t, pelvis_mm(trajectories)), n)
+    v = np.gradient(p, t, axis=0)
+    speed = np.linalg.norm(v, axis=1) / 1000.0
+    walking = np.isfinite(speed) & (speed > min_speed_m_s)
+    # Heading as an angle in the floor plane, from two in-plane axes.
+    a1 = np.cross(n, [1.0, 0.0, 0.0])
+    if np.linalg.norm(a1) < 0.5:
+        a1 = np.cross(n, [0.0, 1.0, 0.0])
+    a1 /= np.linalg.norm(a1)
+    a2 = np.cross(n, a1)
+    heading = np.arctan2(v @ a2, v @ a1)
+    ref_n = max(1, round(_HEADING_REF_S / float(np.median(np.diff(t)))))
+    limit = np.deg2rad(max_heading_change_deg)
+    passes = []
+    for a, b in find_gaps(walking):
+        i = a
+        while i < b:
+            ref = np.angle(np.mean(np.exp(1j * heading[i : min(b, i + ref_n)])))
+            dev = np.abs(np.angle(np.exp(1j * (heading[i:b] - ref))))
+            out = np.flatnonzero(dev > limit)
+            j = i + (int(out[0]) if out.size else b - i)
+            j = max(j, i + 1)
+            if t[j - 1] - t[i] >= min_duration_s:
+                passes.append(_make_pass(t, p, i, j))
+            i = j
+    return passes
+
+
+def _make_pass(t: NDArray[np.float64], p: NDArray[np.float64], i: int, j: int) -> WalkingPass:
+    disp = p[j - 1] - p[i]
+    e_fwd = disp / np.linalg.norm(disp)
+    rel = p[i:j] - p[i]
+    lateral = rel - (rel @ e_fwd)[:, None] * e_fwd
+    return WalkingPass(
+        start_s=float(t[i]),
+        end_s=float(t[j - 1]),
+        e_fwd=e_fwd,
+        speed_m_s=float(np.linalg.norm(disp) / 1000.0 / (t[j - 1] - t[i])),
+        max_lateral_mm=float(np.nanmax(np.linalg.norm(lateral, axis=1))),
+    )
+
+
+def outside_walkway_fraction(
+    trajectories: MarkerTrajectories, walking_pass: WalkingPass, walkway: Walkway
+) -> float:
+    """Fraction of a pass's samples whose pelvis is outside the walkway corridor."""
+    n = trajectories.floor_normal
+    t = trajectories.t_s
+    sel = (t >= walking_pass.start_s) & (t <= walking_pass.end_s)
+    p = horizontal(pelvis_mm(trajectories)[sel], n)
+    a = horizontal(np.asarray(walkway.start_mm, dtype=np.float64), n)
+    b = horizontal(np.asarray(walkway.end_mm, dtype=np.float64), n)
+    axis = (b - a) / np.linalg.norm(b - a)
+    rel = p - a
+    along = rel @ axis
+    lateral = np.linalg.norm(rel - along[:, None] * axis, axis=1)
+    length = float(np.linalg.norm(b - a))
+    inside = (lateral <= walkway.half_width_mm) & (along >= 0) & (along <= length)
+    return float(1.0 - np.mean(inside)) if inside.size else 1.0

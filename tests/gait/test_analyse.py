@@ -1,0 +1,125 @@
+import json
+from itertools import pairwise
+
+import numpy as np
+from telegait.gait.analyse import analyse_trajectories
+from telegait.gait.passes import Walkway
+from telegait.gait.report import PIPELINE_VERSION, GaitReport
+from telegait.gait.trajectories import MarkerTrajectories
+from telegait.params import GaitParams, PipelineParams
+from walker import STANCE, synthetic_walk
+
+
+def _report(seed=0, **kw):
+    tr, truth = synthetic_walk(np.random.default_rng(seed), noise_mm=2.0, jitter_s=0.003, **kw)
+    return analyse_trajectories(tr, subject="walker"), tr, truth
+
+
+def test_walker_session_gives_true_spatiotemporal_values_and_angles():
+    rep, _, truth = _report(duration_s=10.0)
+    assert rep.status == "ok", rep.reasons
+    assert rep.pipeline_version == PIPELINE_VERSION and rep.params == PipelineParams()
+    assert len(rep.passes) == 1
+    assert abs(np.dot(rep.passes[0].direction, truth.e_fwd)) > 0.999
+    for s in "RL":
+        side = rep.sides[s]
+        st = side.statistics
+        assert side.n_strides_used >= 4
+        assert abs(st["step_length_mm"].mean / truth.step_length_mm - 1) < 0.01
+        assert abs(st["stride_length_mm"].mean / truth.stride_length_mm - 1) < 0.01
+        # below the bench goal of 1 % (docs/gait.md, "Known shortfalls")
+        assert abs(st["stance_s"].mean / (STANCE * 1.1) - 1) < 0.06
+        assert abs(st["swing_s"].mean / ((1 - STANCE) * 1.1) - 1) < 0.06
+        assert abs(st["stride_time_s"].mean - 1.1) < 0.011  # 1 %
+        curve = np.array(side.curves["knee_flexion"].mean_deg)
+        assert curve.shape == (51,)
+        assert side.gps_deg is not None and side.gps_deg > 0
+        phases = rep.strides[1].phases_start_pct
+        assert list(phases) == ["LR", "MSt", "TSt", "PSw", "ISw", "MSw", "TSw"]
+        assert all(a < b for a, b in pairwise(phases.values()))
+    assert abs(rep.cadence_steps_min.mean - 120 / 1.1) < 1.0
+    assert abs(rep.walking_speed_m_s.mean - 1300 / 1100) < 0.015
+    assert rep.symmetry_index_pct["step_length_mm"] < 1.0
+
+
+def test_angle_curves_match_the_truth_within_3_degrees_rmse():
+    rep, _, truth = _report(seed=1)
+    for s in "RL":
+        for st in [x for x in rep.strides if x.side == s and x.accepted]:
+            tq = st.heel_strike_s + np.linspace(0, 1, 51) * (
+                st.next_heel_strike_s - st.heel_strike_s
+            )
+            for a in ("hip_flexion", "knee_flexion", "ankle_dorsiflexion"):
+                ref = np.interp(tq, truth.t_s, truth.angles_deg[f"{s}_{a}"])
+                assert st.rom_deg[a] is not None
+                assert abs(st.rom_deg[a] - (ref.max() - ref.min())) < 3.0
+
+
+def test_report_round_trips_through_json_and_has_a_schema():
+    rep, _, _ = _report()
+    again = GaitReport.model_validate_json(rep.model_dump_json())
+    assert again == rep
+    schema = GaitReport.model_json_schema()
+    assert "pipeline_version" in schema["properties"]
+    json.dumps(schema)
+
+
+def test_standing_subject_has_no_walking_pass_and_no_numbers():
+    tr, _ = synthetic_walk(np.random.default_rng(0), duration_s=3.0)
+    still = np.repeat(tr.xyz_mm[:1], tr.n_frames, axis=0)
+    rep = analyse_trajectories(tr.with_xyz(tr.t_s, still, tr.filled))
+    assert rep.status == "failed" and "no walking pass" in rep.reasons[0]
+    assert rep.sides == {} and rep.strides == []
+
+
+def test_too_few_strides_is_insufficient_with_the_count():
+    rep, _, _ = _report(duration_s=5.0)
+    assert rep.status == "insufficient"
+    assert any("fewer than 4" in r for r in rep.reasons)
+    assert all(rep.sides[s].n_strides_used < 4 for s in "RL")
+
+
+def test_subject_outside_the_walking_line_is_refused():
+    tr, truth = synthetic_walk(np.random.default_rng(0))
+    lat = np.cross(tr.floor_normal, truth.e_fwd)
+    start = -tr.floor_offset_mm * tr.floor_normal + 2000 * lat
+    way = Walkway(start, start + 8000 * truth.e_fwd, half_width_mm=500)
+    rep = analyse_trajectories(tr, walkway=way)
+    assert rep.status == "failed" and "walking line" in rep.reasons[0]
+
+
+def test_occluded_strides_are_rejected_with_the_reason():
+    tr, _ = synthetic_walk(np.random.default_rng(0), duration_s=10.0)
+    xyz = tr.xyz_mm.copy()
+    cols = [tr.index(n) for n in ("R_KNEE", "R_ANKLE", "R_HIP")]
+    for start in range(60, 150, 7):  # repeated 5-frame occlusions over three R strides
+        xyz[start : start + 5, cols] = np.nan
+    rep = analyse_trajectories(tr.with_xyz(tr.t_s, xyz, tr.filled))
+    rejected = [
+        r
+        for r in rep.strides
+        if r.side == "R" and not r.accepted and any("occlusion" in x for x in r.rejection_reasons)
+    ]
+    assert rejected
+    assert rep.sides["R"].rejection_counts.get("low quality", 0) >= 1
+
+
+def test_missing_foot_markers_fail_with_the_names():
+    tr, _ = synthetic_walk(np.random.default_rng(0), duration_s=3.0)
+    keep = [i for i, n in enumerate(tr.marker_names) if n != "L_TOE"]
+    small = MarkerTrajectories(
+        tr.t_s,
+        tuple(tr.marker_names[i] for i in keep),
+        tr.xyz_mm[:, keep],
+        tr.floor_normal,
+        tr.floor_offset_mm,
+    )
+    rep = analyse_trajectories(small)
+    assert rep.status == "failed" and "L_TOE" in rep.reasons[0]
+
+
+def test_custom_params_are_stored():
+    tr, _ = synthetic_walk(np.random.default_rng(0), duration_s=4.0)
+    params = PipelineParams(gait=GaitParams(min_strides_per_side=1, event_method="alg6"))
+    rep = analyse_trajectories(tr, params=params)
+    assert rep.params.gait.min_strides_per_side == 1 and rep.event_method == "alg6"

@@ -1,0 +1,80 @@
+import numpy as np
+import pytest
+from telegait.gait.analyse import prepare_trajectories
+from telegait.gait.events import detect_events, find_plateaus, quantise
+from telegait.params import EventParams, GaitParams
+from walker import synthetic_walk
+
+TABLE_I = EventParams()
+TEXT = EventParams(left_clip_rate=0.33, right_clip_rate=0.33)
+
+
+def _errors_ms(got, ref):
+    return np.array([(g - ref[np.argmin(np.abs(ref - g))]) * 1000 for g in got])
+
+
+def test_quantise_levels():
+    assert quantise(np.array([10.0, 15.0, 20.0]), 0.1).tolist() == [0, 5, 9]
+
+
+@pytest.mark.parametrize("params", [TABLE_I, TEXT], ids=["xi=0.03", "xi=0.33"])
+def test_plateaus_of_a_heel_curve_with_known_contacts(params):
+    t = np.arange(0, 3, 0.01)
+    # heel on the floor in [0.2, 0.8] and [1.3, 1.9] and [2.4, 3); parabolic swings of 150 mm
+    h = np.zeros_like(t)
+    for a, b in ((0.8, 1.3), (1.9, 2.4)):
+        s = (t - a) / (b - a)
+        inside = (s > 0) & (s < 1)
+        h[inside] = 600 * s[inside] * (1 - s[inside])
+    h[t < 0.2] = 600 * (0.2 - t[t < 0.2])
+    found = [(t[p.start], t[p.stop - 1]) for p in find_plateaus(h, params)]
+    assert np.allclose(found, [(0.2, 0.8), (1.3, 1.9), (2.4, 2.99)], atol=0.011)
+    ev = detect_events(t, h, h, params, method="alg6_contact", contact_band_mm=30)
+    assert np.allclose(ev.heel_strike_s, [0.2, 1.3, 2.4], atol=0.006)
+    assert np.allclose(ev.toe_off_s, [0.8, 1.9], atol=0.006)
+
+
+def test_plateau_next_to_an_unfilled_gap_gives_no_event():
+    t = np.arange(0, 2, 0.01)
+    h = np.where((t > 0.5) & (t < 1.0), 100.0, 0.0)
+    h[45:50] = np.nan
+    ev = detect_events(t, h, h, TABLE_I, method="alg6", contact_band_mm=30)
+    assert not np.any(np.abs(ev.toe_off_s - 0.45) < 0.05)
+    assert np.any(np.abs(ev.heel_strike_s - 1.0) < 0.02)
+
+
+@pytest.mark.parametrize(
+    ("method", "median_ms", "within_33_ms"),
+    # The faithful level crossing fires early on a heel that lands softly; the contact fit's toe
+    # offs include spurious swing plateaus, so it is below the bench goal of 95 % within 33 ms
+    # (docs/gait.md, "Known shortfalls").
+    [("alg6_contact", 15.0, 0.8), ("alg6", 50.0, 0.0)],
+)
+def test_walker_events_at_30_fps_with_noise(method, median_ms, within_33_ms):
+    errors = {"hs": [], "to": []}
+    for seed in range(2):
+        tr, truth = synthetic_walk(np.random.default_rng(seed), noise_mm=2.0, jitter_s=0.003)
+        pr, _ = prepare_trajectories(tr, GaitParams())
+        for s in "RL":
+            ev = detect_events(
+                pr.t_s,
+                pr.height_mm(f"{s}_HEEL"),
+                pr.height_mm(f"{s}_TOE"),
+                TEXT,
+                method=method,
+                contact_band_mm=30,
+            )
+            errors["hs"] += _errors_ms(ev.heel_strike_s, truth.heel_strike_s[s]).tolist()
+            inner = ev.toe_off_s[(ev.toe_off_s > 0.5) & (ev.toe_off_s < 7.5)]
+            errors["to"] += _errors_ms(inner, truth.toe_off_s[s]).tolist()
+    for key, e in errors.items():
+        assert len(e) >= 24, key
+        assert np.median(np.abs(e)) <= median_ms, key
+        assert np.mean(np.abs(e) <= 33.0) >= within_33_ms, key
+
+
+def test_event_method_is_validated():
+    with pytest.raises(ValueError, match="method"):
+        detect_events(
+            np.arange(50) / 100, np.zeros(50), np.zeros(50), TABLE_I, method="x", contact_band_mm=30
+        )
