@@ -22,8 +22,11 @@ def _param(
         default,
         description=meaning,
         json_schema_extra={
-            "symbol": symbol, "unit": unit, "algorithm": algorithm, "source": source,
-        },  # fmt: skip
+            "symbol": symbol,
+            "unit": unit,
+            "algorithm": algorithm,
+            "source": source,
+        },
         **kw,
     )
 
@@ -36,39 +39,71 @@ class ThresholdParams(_Frozen):
     """Alg. 1, adaptive blob detection threshold."""
 
     n_markers: int = _param(
-        12, symbol="n", unit="markers", algorithm="1", ge=1, le=64,
+        12,
+        symbol="n",
+        unit="markers",
+        algorithm="1",
+        ge=1,
+        le=64,
         meaning="Number of markers worn by the subject",
         source="Table I: application specific (12 in the experiments; sagittal-12 protocol)",
     )
     scan_window_frames: int = _param(
-        3, symbol="b", unit="frames", algorithm="1", ge=1, le=30,
+        3,
+        symbol="b",
+        unit="frames",
+        algorithm="1",
+        ge=1,
+        le=30,
         meaning="Scan window length of the previous frames",
         source="Table I: 3 frames (heuristically)",
     )
     initial_threshold_ir: float = _param(
-        16384.0, symbol="w", unit="IR counts", algorithm="1, 4", gt=0, le=65535,
+        16384.0,
+        symbol="w",
+        unit="IR counts",
+        algorithm="1, 4",
+        gt=0,
+        le=65535,
         meaning="Initial blob detection threshold; set by scene calibration (Alg. 4)",
         source="Alg. 4 step 9; this default (a quarter of full scale, above skin and "
         "clothing at 1e2-1e4 counts) applies only without a calibration",
     )
     base_radius_px: float = _param(
-        2.0, symbol="r_b", unit="px", algorithm="1, 4", gt=0, le=50,
+        2.0,
+        symbol="r_b",
+        unit="px",
+        algorithm="1, 4",
+        gt=0,
+        le=50,
         meaning="Blob base radius; mean calibration marker radius from Alg. 4",
         source="Alg. 4 step 16; this default applies only without a calibration",
     )
     max_iterations: int = _param(
-        8, symbol="-", unit="iterations", algorithm="1", ge=1, le=100,
+        8,
+        symbol="-",
+        unit="iterations",
+        algorithm="1",
+        ge=1,
+        le=100,
         meaning="Upper bound on Alg. 1's re-thresholding loop (steps 12-13)",
         source="not in the paper: a bound so that a frame can never loop forever",
     )
     soft_edge_centroids: bool = _param(
-        True, symbol="-", unit="-", algorithm="2",
+        True,
+        symbol="-",
+        unit="-",
+        algorithm="2",
         meaning="Take each isolated blob's centroid over its soft edges (pixels above the "
         "floor threshold min(w, e_j)) instead of only the pixels above e_d",
         source="not in the paper: our sub-pixel refinement (docs/mocap.md); False is Alg. 2",
     )
     max_blobs: int = _param(
-        64, symbol="-", unit="blobs", algorithm="1, 2", ge=1,
+        64,
+        symbol="-",
+        unit="blobs",
+        algorithm="1, 2",
+        ge=1,
         meaning="More blobs than this in a frame is flagged TOO_MANY_BLOBS with no markers",
         source="not in the paper: a guard against glare and a wrong threshold",
     )
@@ -78,27 +113,48 @@ class LocateParams(_Frozen):
     """Alg. 3, depth recovery around the marker's depth hole."""
 
     max_min_width_mm: float = _param(
-        50.0, symbol="W", unit="mm", algorithm="3", gt=0,
-        meaning="Max-Min width of a depth layer", source="Table I: 50 mm (heuristically)",
+        50.0,
+        symbol="W",
+        unit="mm",
+        algorithm="3",
+        gt=0,
+        meaning="Max-Min width of a depth layer",
+        source="Table I: 50 mm (heuristically)",
     )
     recovery_resolution_px: float = _param(
-        2.0, symbol="D_0", unit="px", algorithm="3", gt=0,
+        2.0,
+        symbol="D_0",
+        unit="px",
+        algorithm="3",
+        gt=0,
         meaning="Recovery resolution: margin around the marker region",
         source="Table I: 2 pixels (heuristically)",
     )
     depth_resolution_mm: float = _param(
-        5.0, symbol="D_1", unit="mm", algorithm="3", gt=0,
+        5.0,
+        symbol="D_1",
+        unit="mm",
+        algorithm="3",
+        gt=0,
         meaning="Depth histogram bin width (sensor accuracy)",
         source="Table I: 5 mm (heuristically)",
     )
     distance_resolution_px: float = _param(
-        0.5, symbol="D_2", unit="px", algorithm="3", gt=0,
+        0.5,
+        symbol="D_2",
+        unit="px",
+        algorithm="3",
+        gt=0,
         meaning="Bin width of the histogram of pixel distance to the centroid (p, q)",
         source="Table I prints 0.5 mm; Alg. 3 step 22 histograms the distance to the image "
         "centroid (p, q), which is in pixels",
     )
     skin_to_centre_mm: float = _param(
-        12.5, symbol="-", unit="mm", algorithm="3", ge=0,
+        12.5,
+        symbol="-",
+        unit="mm",
+        algorithm="3",
+        ge=0,
         meaning="Distance from the skin under a marker to the sphere centre (marker radius "
         "plus base); the 3D centre is the skin point moved this far towards the camera",
         source="not in the paper: 25 mm spheres sitting on the skin (the simulator's "
@@ -110,7 +166,11 @@ class CleaningParams(_Frozen):
     """Sec. III-A, Kalman tracking of interfering reflective objects (not in Table I)."""
 
     initial_frames: int = _param(
-        0, symbol="-", unit="frames", algorithm="III-A", ge=0,
+        0,
+        symbol="-",
+        unit="frames",
+        algorithm="III-A",
+        ge=0,
         meaning="Bright blobs in this many first frames of a recording are interferers, "
         "tracked and excluded (for recordings that start on an empty scene)",
         source="Sec. III-A: 'initial locations of interfering materials in the first frame'; "
@@ -118,27 +178,47 @@ class CleaningParams(_Frozen):
         "seeded from the empty-scene frames of the scene calibration (docs/mocap.md)",
     )
     gate_px: float = _param(
-        3.0, symbol="-", unit="px", algorithm="III-A", gt=0,
+        3.0,
+        symbol="-",
+        unit="px",
+        algorithm="III-A",
+        gt=0,
         meaning="Search radius around a track's prediction for its measurement",
         source="not in the paper: heuristic (interferers are static or slow)",
     )
     exclusion_margin_px: float = _param(
-        2.0, symbol="-", unit="px", algorithm="III-A", ge=0,
+        2.0,
+        symbol="-",
+        unit="px",
+        algorithm="III-A",
+        ge=0,
         meaning="Margin added to a track's region radius for the excluded disc",
         source="not in the paper: heuristic, covers blur around the interferer",
     )
     process_noise_px: float = _param(
-        0.5, symbol="q", unit="px/frame^2", algorithm="III-A", gt=0,
+        0.5,
+        symbol="q",
+        unit="px/frame^2",
+        algorithm="III-A",
+        gt=0,
         meaning="Kalman white-noise acceleration (standard deviation per frame)",
         source="not in the paper: heuristic",
     )
     measurement_noise_px: float = _param(
-        0.5, symbol="R", unit="px", algorithm="III-A", gt=0,
+        0.5,
+        symbol="R",
+        unit="px",
+        algorithm="III-A",
+        gt=0,
         meaning="Kalman measurement noise of a track's centroid (standard deviation)",
         source="not in the paper: heuristic",
     )
     max_missed_frames: int = _param(
-        90, symbol="-", unit="frames", algorithm="III-A", ge=0,
+        90,
+        symbol="-",
+        unit="frames",
+        algorithm="III-A",
+        ge=0,
         meaning="A track unseen for longer is dropped (3 s at 30 fps covers occlusion by "
         "the subject walking past)",
         source="not in the paper: heuristic",
@@ -149,7 +229,12 @@ class CalibrationParams(_Frozen):
     """Alg. 4, scene calibration."""
 
     n_calibration_markers: int = _param(
-        4, symbol="C", unit="markers", algorithm="4", ge=3, le=8,
+        4,
+        symbol="C",
+        unit="markers",
+        algorithm="4",
+        ge=3,
+        le=8,
         meaning="Number of floor calibration markers",
         source="Table I: application specific (4 in the paper, Fig. 3)",
     )
@@ -159,25 +244,45 @@ class EventParams(_Frozen):
     """Alg. 6, inflection-point search on the heel's vertical trajectory."""
 
     level_resolution: float = _param(
-        0.05, symbol="gamma", unit="fraction of range", algorithm="6", gt=0, lt=1,
+        0.05,
+        symbol="gamma",
+        unit="fraction of range",
+        algorithm="6",
+        gt=0,
+        lt=1,
         meaning="Quantisation step of the normalised heel height",
         source="Table I and Sec. IV-C: 0.05",
     )
     left_clip_rate: float = _param(
-        0.33, symbol="xi", unit="fraction", algorithm="6", gt=0, lt=1,
+        0.33,
+        symbol="xi",
+        unit="fraction",
+        algorithm="6",
+        gt=0,
+        lt=1,
         meaning="Range left clip rate",
         source="Table I: 0.03; the text of Sec. IV-C says 0.33; both tested, 0.33 kept (more "
         "accurate event timing on lab trials, docs/gait.md)",
     )
     right_clip_rate: float = _param(
-        0.33, symbol="phi", unit="fraction", algorithm="6", gt=0, lt=1,
+        0.33,
+        symbol="phi",
+        unit="fraction",
+        algorithm="6",
+        gt=0,
+        lt=1,
         meaning="Range right clip rate",
         source="Table I: 0.03; the text of Sec. IV-C says 0.33; both tested, 0.33 kept (more "
         "accurate event timing on lab trials, docs/gait.md)",
     )
     local_range_length: int = _param(
-        3, symbol="tau", unit="samples", algorithm="6", ge=1,
-        meaning="Local range length boundary", source="Table I: 3 (heuristically)",
+        3,
+        symbol="tau",
+        unit="samples",
+        algorithm="6",
+        ge=1,
+        meaning="Local range length boundary",
+        source="Table I: 3 (heuristically)",
     )
 
 
@@ -188,61 +293,108 @@ class GaitParams(_Frozen):
     """
 
     max_gap_s: float = _param(
-        0.2, symbol="-", unit="s", algorithm="IV-C gaps", gt=0,
+        0.2,
+        symbol="-",
+        unit="s",
+        algorithm="IV-C gaps",
+        gt=0,
         meaning="Longest occlusion bridged by a Bezier curve; longer gaps are reported, not filled",
         source="not in the paper: about a third of a swing phase at normal cadence",
     )
     long_gap_frames: int = _param(
-        4, symbol="-", unit="frames", algorithm="IV-C gaps", ge=2,
+        4,
+        symbol="-",
+        unit="frames",
+        algorithm="IV-C gaps",
+        ge=2,
         meaning="Gaps of at least this many frames take the Bezier control points from 4 "
         "neighbours per end, shorter gaps from 2 (the paper's '2nd or 4th' Bezier)",
         source="not in the paper: our reading, docs/gait.md",
     )
     resample_rate_hz: float = _param(
-        100.0, symbol="-", unit="Hz", algorithm="IV-C resample", gt=0,
+        100.0,
+        symbol="-",
+        unit="Hz",
+        algorithm="IV-C resample",
+        gt=0,
         meaning="Rate the trajectories are resampled to before event detection",
         source="Sec. IV-C: 30 fps to 100 fps",
     )
     event_method: str = _param(
-        "alg6_contact", symbol="-", unit="-", algorithm="6",
+        "alg6_contact",
+        symbol="-",
+        unit="-",
+        algorithm="6",
         pattern="^(alg6|alg6_contact)$",
         meaning="Event timing: 'alg6' = crossing of the inflection level, 'alg6_contact' = "
         "Alg. 6 plateaus with floor-contact extrapolation",
         source="docs/gait.md: the more accurate of the two in our tests",
     )
     contact_band_mm: float = _param(
-        30.0, symbol="-", unit="mm", algorithm="6", gt=0,
+        30.0,
+        symbol="-",
+        unit="mm",
+        algorithm="6",
+        gt=0,
         meaning="Height band above a stance plateau fitted to time floor contact and lift-off",
         source="not in the paper: the last/first ~50 ms of swing at normal speed",
     )
     min_pass_speed_m_s: float = _param(
-        0.15, symbol="-", unit="m/s", algorithm="IV-C passes", gt=0,
+        0.15,
+        symbol="-",
+        unit="m/s",
+        algorithm="IV-C passes",
+        gt=0,
         meaning="Slowest smoothed pelvis speed counted as walking",
         source="not in the paper: below slow pathological gait (about 0.2-0.4 m/s)",
     )
     min_pass_duration_s: float = _param(
-        1.0, symbol="-", unit="s", algorithm="IV-C passes", gt=0,
-        meaning="Shortest walking pass", source="not in the paper: about one stride",
+        1.0,
+        symbol="-",
+        unit="s",
+        algorithm="IV-C passes",
+        gt=0,
+        meaning="Shortest walking pass",
+        source="not in the paper: about one stride",
     )
     max_heading_change_deg: float = _param(
-        30.0, symbol="-", unit="deg", algorithm="IV-C passes", gt=0, le=180,
+        30.0,
+        symbol="-",
+        unit="deg",
+        algorithm="IV-C passes",
+        gt=0,
+        le=180,
         meaning="Largest deviation of the walking heading from the pass direction before the "
-        "pass is cut (turn)", source="not in the paper",
+        "pass is cut (turn)",
+        source="not in the paper",
     )
     exclude_end_strides: bool = _param(
-        True, symbol="-", unit="-", algorithm="IV-C passes",
+        True,
+        symbol="-",
+        unit="-",
+        algorithm="IV-C passes",
         meaning="Exclude the first and last stride of each pass (acceleration, deceleration)",
         source="issue #4",
     )
     min_stride_quality: float = _param(
-        0.5, symbol="-", unit="score 0-1", algorithm="IV-C quality", ge=0, le=1,
+        0.5,
+        symbol="-",
+        unit="score 0-1",
+        algorithm="IV-C quality",
+        ge=0,
+        le=1,
         meaning="Strides with a lower quality score are rejected with the reason",
         source="not in the paper: docs/gait.md, 'Stride quality'",
     )
     min_strides_per_side: int = _param(
-        4, symbol="-", unit="strides", algorithm="IV-C report", ge=1,
+        4,
+        symbol="-",
+        unit="strides",
+        algorithm="IV-C report",
+        ge=1,
         meaning="Fewest accepted strides per side for session statistics to be reported as "
-        "clinically sufficient", source="issue #4: clinical studies want at least 4 per side",
+        "clinically sufficient",
+        source="issue #4: clinical studies want at least 4 per side",
     )
 
 
