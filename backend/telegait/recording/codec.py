@@ -60,7 +60,9 @@ def encode_plane(image: NDArray[np.uint16], codec: Codec) -> bytes:
     )
 
 
-def decode_plane(blob: bytes, codec: Codec, height: int, width: int) -> NDArray[np.uint16]:
+def decode_plane(
+    blob: bytes | memoryview, codec: Codec, height: int, width: int
+) -> NDArray[np.uint16]:
     """Decode one plane written by :func:`encode_plane`.
 
     The decoded size the blob declares is checked against ``height * width * 2`` before

@@ -219,7 +219,10 @@ class FolderRecording:
                 f"{path} has shape {image.shape}, session.json says {shape} "
                 "(16-bit single-channel images of the camera's size)"
             )
-        return np.ascontiguousarray(image[:, ::-1]) if self.mirrored else image
+        pixels: NDArray[np.uint16] = (
+            np.ascontiguousarray(image[:, ::-1]) if self.mirrored else image
+        )
+        return pixels
 
     def read_frame(self, index: int) -> Frame:
         """Read frame ``index`` (0 <= index < n_frames)."""

@@ -6,6 +6,7 @@ The same metadata travels in the native format's header and in the
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -106,7 +107,7 @@ class RecordingHeader(_Strict):
     @classmethod
     def _phases_do_not_overlap(cls, phases: tuple[Phase, ...]) -> tuple[Phase, ...]:
         ordered = sorted(phases, key=lambda p: p.start_frame)
-        for before, after in zip(ordered, ordered[1:], strict=False):
+        for before, after in itertools.pairwise(ordered):
             if after.start_frame <= before.end_frame:
                 raise ValueError(
                     f"phases {before.name!r} and {after.name!r} overlap "

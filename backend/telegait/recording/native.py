@@ -263,7 +263,7 @@ class _PartSequence:
     def _add_chunk(self, part: Part, where: str) -> None:
         if part.index != len(self.entries):
             raise CorruptPartError(f"{where}: expected chunk {len(self.entries)}")
-        camera = self.header.camera
+        camera = self._header(where).camera
         body = decode_chunk_body(
             part.body, height=camera.height, width=camera.width, after_us=self.last_us, where=where
         )
@@ -283,8 +283,13 @@ class _PartSequence:
             raise ChecksumMismatchError(
                 f"{where}: the trailer's chunk index does not match the chunks received"
             )
-        _with_phases(self.header, trailer.phases, trailer.n_frames, where)
+        _with_phases(self._header(where), trailer.phases, trailer.n_frames, where)
         self.trailer = trailer
+
+    def _header(self, where: str) -> RecordingHeader:
+        if self.header is None:
+            raise CorruptPartError(f"{where}: a part before the header")
+        return self.header
 
     def finish(self) -> None:
         if self.header is None:
@@ -376,7 +381,7 @@ def recover_recording(
             if part.kind == "trailer":
                 break
             kept.append(part)
-    header = sequence.header
+    header = sequence._header(str(src))
     if phases is None:
         found = sequence.trailer.phases if sequence.trailer is not None else header.phases
         phases = [p for p in found if p.end_frame < sequence.n_frames]
@@ -386,7 +391,7 @@ def recover_recording(
         _chunk_timestamps(kept, header),
     )
     _with_phases(header, trailer.phases, trailer.n_frames, str(dest))
-    recording_id = bytes.fromhex(sequence.recording_id)
+    recording_id = bytes.fromhex(sequence.recording_id or "")
     with open(dest, "xb") as out:
         for part in kept:
             out.write(part.data)
