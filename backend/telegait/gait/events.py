@@ -25,6 +25,15 @@ off (the toe stays on the floor during heel rise). Event times are sub-frame:
   and a free slope on the stance side; the breakpoint minimising the squared residual is the
   event. The marker sits a radius above the contact point, and so does the floor level, so the
   radius cancels.
+* ``"alg6_foot"``: the same, on the heights of the foot's two rocker points instead of the
+  markers (:func:`contact_point_heights_mm`). The foot is a rigid body carrying the HEEL and TOE
+  markers; it turns about a fixed heel point from heel strike to foot flat and about a fixed
+  forefoot point from heel rise to toe off (the heel and forefoot rockers). Both points are
+  found from the data (the foot-frame points that stay still during those rotations), so the
+  marker placement need not be known. Their heights are flat for the whole contact, with a kink
+  at heel strike and toe off, where the markers' own heights are not: the posterior heel marker
+  dips while the dorsiflexed foot lands, and a toe marker behind the toe tip rises from heel
+  rise on.
 """
 
 from __future__ import annotations
@@ -199,6 +208,201 @@ def find_plateaus(height: NDArray[np.float64], params: EventParams) -> list[Plat
             )
         )
     return sorted(plateaus, key=lambda p: p.start)
+
+
+@dataclass(frozen=True)
+class FootModel:
+    """The rocker points of one foot in its marker frame, and the samples they were fitted on.
+
+    A point ``(a_mm, b_mm)`` of the foot frame is ``heel + a_mm e1 + b_mm e2``, with ``e1`` the
+    unit vector from the HEEL to the TOE marker and ``e2`` the unit vector perpendicular to it in
+    the vertical plane through both, pointing up (:func:`foot_frame`).
+    """
+
+    heel_point_mm: tuple[float, float]
+    toe_point_mm: tuple[float, float]
+    n_heel_samples: int
+    n_toe_samples: int
+
+
+def foot_frame(
+    heel_xyz_mm: NDArray[np.float64],
+    toe_xyz_mm: NDArray[np.float64],
+    floor_normal: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Axes ``e1`` (heel to toe marker) and ``e2`` (up, in the vertical plane of e1), (K, 3) each.
+
+    Examples
+    --------
+    >>> e1, e2 = foot_frame(np.zeros((1, 3)), np.array([[3.0, 0, 4.0]]), np.array([0, 0, 1.0]))
+    >>> e1.round(2).tolist(), e2.round(2).tolist()
+    ([[0.6, 0.0, 0.8]], [[-0.8, 0.0, 0.6]])
+    """
+    n = np.asarray(floor_normal, dtype=np.float64)
+    d = np.asarray(toe_xyz_mm, dtype=np.float64) - np.asarray(heel_xyz_mm, dtype=np.float64)
+    e1 = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    up = n - (e1 @ n)[:, None] * e1
+    e2 = up / np.linalg.norm(up, axis=-1, keepdims=True)
+    return e1, e2
+
+
+def _fit_still_point(
+    heel_xyz_mm: NDArray[np.float64],
+    e1: NDArray[np.float64],
+    e2: NDArray[np.float64],
+    windows: list[NDArray[np.int64]],
+) -> tuple[float, float] | None:
+    """Foot-frame point (a, b) whose world position is the most constant inside each window.
+
+    Least squares of ``heel_k + a e1_k + b e2_k - c_j`` over the samples k of window j, with one
+    free position ``c_j`` per window (eliminated by centring each window).
+    """
+    rows_a, rows_b, rhs = [], [], []
+    for w in windows:
+        ok = w[np.all(np.isfinite(heel_xyz_mm[w]), axis=1) & np.all(np.isfinite(e1[w]), axis=1)]
+        if ok.size < 3:
+            continue
+        h, u, v = heel_xyz_mm[ok], e1[ok], e2[ok]
+        rows_a.append(u - u.mean(0))
+        rows_b.append(v - v.mean(0))
+        rhs.append(-(h - h.mean(0)))
+    if not rows_a:
+        return None
+    design = np.stack([np.concatenate(rows_a).ravel(), np.concatenate(rows_b).ravel()], axis=1)
+    y = np.concatenate(rhs).ravel()
+    if np.linalg.matrix_rank(design) < 2:
+        return None
+    (a, b), *_ = np.linalg.lstsq(design, y, rcond=None)
+    return float(a), float(b)
+
+
+def _point_height_mm(
+    heel_h: NDArray[np.float64],
+    e1_h: NDArray[np.float64],
+    e2_h: NDArray[np.float64],
+    point: tuple[float, float],
+) -> NDArray[np.float64]:
+    return heel_h + point[0] * e1_h + point[1] * e2_h
+
+
+def _window(t_s: NDArray[np.float64], lo_s: float, hi_s: float) -> NDArray[np.int64]:
+    return np.flatnonzero((t_s >= lo_s) & (t_s <= hi_s))
+
+
+def contact_point_heights_mm(
+    t_s: NDArray[np.float64],
+    heel_xyz_mm: NDArray[np.float64],
+    toe_xyz_mm: NDArray[np.float64],
+    floor_normal: NDArray[np.float64],
+    floor_offset_mm: float,
+    params: EventParams,
+    *,
+    contact_band_mm: float,
+    n_iterations: int = 3,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], FootModel]:
+    """Heights of the heel and forefoot rocker points of one foot, mm, shape (K,) each.
+
+    The heel rocker point is the foot-frame point that stays still from heel strike to foot
+    flat, the forefoot rocker point the one that stays still from heel rise to toe off. The
+    windows start from Alg. 6 on the markers (heel strike at a heel-marker plateau's start,
+    heel rise at its end) and are re-centred on the events of the fitted points
+    (``n_iterations`` times): heel windows [HS + 20 ms, HS + 250 ms] inside the heel plateau,
+    forefoot windows [heel rise, TO - 20 ms] (at first [heel rise, heel rise + 100 ms]).
+    Where a point cannot be fitted (too few rotating samples) the marker itself is used.
+
+    Parameters
+    ----------
+    t_s : ndarray of shape (K,)
+        Uniform sample times, s.
+    heel_xyz_mm, toe_xyz_mm : ndarray of shape (K, 3)
+        HEEL and TOE marker positions, mm; NaN = missing.
+    floor_normal : ndarray of shape (3,)
+        Unit floor normal, up.
+    floor_offset_mm : float
+    params : EventParams
+    contact_band_mm : float
+        As in :func:`detect_events`.
+    n_iterations : int
+
+    Returns
+    -------
+    heel_height_mm, toe_height_mm : ndarray of shape (K,)
+    model : FootModel
+
+    Examples
+    --------
+    A foot turning about its heel point (0, -30) then about its toe point (200, -30):
+
+    >>> t = np.arange(200) / 100.0
+    >>> pitch = np.interp(t, [0, 0.5, 0.7, 1.2, 1.5, 2.0], [0.3, 0.3, 0, 0, -0.5, -0.5])
+    >>> c, s = np.cos(pitch), np.sin(pitch)
+    >>> pivot = np.where(t[:, None] < 1.0, [0.0, 30.0], [200.0, 30.0])
+    >>> a0 = np.where(t < 1.0, 0.0, 200.0)
+    >>> heel = np.stack([-a0 * c + 30 * s, np.zeros_like(t), 30 - a0 * s - 30 * c], 1) + [
+    ...     [*pivot_i[:1], 0, 0] for pivot_i in pivot] * np.array([1, 0, 0])
+    >>> heel[:, 0] += np.where(t < 1.0, 0.0, 200.0)
+    >>> toe = heel + np.stack([250 * c, np.zeros_like(t), 250 * s], 1)
+    >>> hh, th, m = contact_point_heights_mm(
+    ...     t, heel, toe, np.array([0, 0, 1.0]), 0.0, EventParams(), contact_band_mm=30)
+    >>> np.round(m.heel_point_mm).tolist(), np.round(m.toe_point_mm).tolist()
+    ([0.0, -30.0], [200.0, -30.0])
+    """
+    t_s = np.asarray(t_s, dtype=np.float64)
+    heel = np.asarray(heel_xyz_mm, dtype=np.float64)
+    toe = np.asarray(toe_xyz_mm, dtype=np.float64)
+    if heel.shape != (t_s.size, 3) or toe.shape != (t_s.size, 3):
+        raise ValueError(
+            f"heel_xyz_mm and toe_xyz_mm must have shape ({t_s.size}, 3), "
+            f"got {heel.shape} and {toe.shape}"
+        )
+    n = np.asarray(floor_normal, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        e1, e2 = foot_frame(heel, toe, n)
+    heel_h = heel @ n + floor_offset_mm
+    toe_h = toe @ n + floor_offset_mm
+    e1_h, e2_h = e1 @ n, e2 @ n
+    # The markers as points of the foot frame: the fall-back when a fit fails.
+    heel_marker = (0.0, 0.0)
+    toe_marker = (float(np.nanmedian(np.linalg.norm(toe - heel, axis=1))), 0.0)
+    heel_pt, toe_pt = heel_marker, toe_marker
+    kw = dict(method="alg6_contact", contact_band_mm=contact_band_mm)
+    plateaus = [p for p in find_plateaus(heel_h, params) if p.start_locked and p.stop_locked]
+    hs = [t_s[p.start] for p in plateaus]
+    rise = [t_s[p.stop - 1] for p in plateaus]
+    to = [r + 0.1 for r in rise]
+    n_heel = n_toe = 0
+    for _ in range(n_iterations):
+        heel_w = [_window(t_s, h + 0.02, min(h + 0.25, r)) for h, r in zip(hs, rise, strict=True)]
+        toe_w = [_window(t_s, r, o - 0.02) for r, o in zip(rise, to, strict=True)]
+        fit_h = _fit_still_point(heel, e1, e2, heel_w)
+        fit_t = _fit_still_point(heel, e1, e2, toe_w)
+        heel_pt = fit_h if fit_h is not None else heel_marker
+        toe_pt = fit_t if fit_t is not None else toe_marker
+        n_heel = sum(w.size for w in heel_w) if fit_h is not None else 0
+        n_toe = sum(w.size for w in toe_w) if fit_t is not None else 0
+        hp = _point_height_mm(heel_h, e1_h, e2_h, heel_pt)
+        tp = _point_height_mm(heel_h, e1_h, e2_h, toe_pt)
+        ev = detect_events(t_s, hp, tp, params, **kw)
+        hs = [_nearest(ev.heel_strike_s, h, 0.15) for h in hs]
+        to = [_next_after(ev.toe_off_s, r, o) for r, o in zip(rise, to, strict=True)]
+    model = FootModel(heel_pt, toe_pt, n_heel, n_toe)
+    return (
+        _point_height_mm(heel_h, e1_h, e2_h, heel_pt),
+        _point_height_mm(heel_h, e1_h, e2_h, toe_pt),
+        model,
+    )
+
+
+def _nearest(times: NDArray[np.float64], t: float, max_s: float) -> float:
+    if times.size == 0:
+        return t
+    i = int(np.argmin(np.abs(times - t)))
+    return float(times[i]) if abs(times[i] - t) <= max_s else t
+
+
+def _next_after(times: NDArray[np.float64], t: float, default: float) -> float:
+    later = times[(times > t) & (times < t + 0.6)]
+    return float(later[0]) if later.size else default
 
 
 def _crossing_s(

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from telegait.mocap.camera import CameraModel, pixel_rays, project_points
 from telegait.simulate.raycast import (
-    capsule_normals,
+    capsule_normals_paired,
     ray_capsules,
     ray_capsules_paired,
     ray_spheres_paired,
@@ -34,67 +34,86 @@ class Instant:
     sphere_r: NDArray[np.float64]
 
 
-def _capsule_bbox(
-    camera: CameraModel, a: NDArray[np.float64], b: NDArray[np.float64], r: float
-) -> tuple[int, int, int, int] | None:
-    """Conservative pixel box (r0, r1, c0, c1), end exclusive, or None if off-image."""
-    pts = a[None, :] + np.linspace(0.0, 1.0, 5)[:, None] * (b - a)[None, :]
-    if np.any(pts[:, 2] <= r + 1.0):
-        return 0, camera.height, 0, camera.width
+Box = tuple[int, int, int, int]  # pixel rows r0:r1, columns c0:c1 (end exclusive)
+
+
+def capsule_boxes(
+    camera: CameraModel,
+    a_mm: NDArray[np.float64],
+    b_mm: NDArray[np.float64],
+    radius_mm: NDArray[np.float64],
+) -> NDArray[np.int64]:
+    """Conservative pixel boxes of capsules, (K, 4) as (r0, r1, c0, c1), end exclusive.
+
+    Off-image capsules get an empty box (r0 == r1); a capsule reaching close to the
+    camera plane gets the whole image.
+    """
+    k = radius_mm.shape[0]
+    out = np.zeros((k, 4), dtype=np.int64)
+    if k == 0:
+        return out
+    s = np.linspace(0.0, 1.0, 5)[None, :, None]
+    pts = a_mm[:, None, :] + s * (b_mm - a_mm)[:, None, :]  # (K, 5, 3)
+    near = np.any(pts[..., 2] <= radius_mm[:, None] + 1.0, axis=1)
+    pts = np.where(near[:, None, None], np.array([0.0, 0.0, 1000.0]), pts)
     uv = project_points(camera, pts)
-    r_px = 1.25 * camera.fx * r / pts[:, 2] + 2.0
-    c0 = int(np.floor(np.min(uv[:, 0] - r_px)))
-    c1 = int(np.ceil(np.max(uv[:, 0] + r_px))) + 1
-    r0 = int(np.floor(np.min(uv[:, 1] - r_px)))
-    r1 = int(np.ceil(np.max(uv[:, 1] + r_px))) + 1
-    c0, c1 = max(c0, 0), min(c1, camera.width)
-    r0, r1 = max(r0, 0), min(r1, camera.height)
-    if c0 >= c1 or r0 >= r1:
-        return None
-    return r0, r1, c0, c1
+    r_px = 1.25 * camera.fx * radius_mm[:, None] / pts[..., 2] + 2.0
+    c0 = np.floor(np.min(uv[..., 0] - r_px, axis=1))
+    c1 = np.ceil(np.max(uv[..., 0] + r_px, axis=1)) + 1
+    r0 = np.floor(np.min(uv[..., 1] - r_px, axis=1))
+    r1 = np.ceil(np.max(uv[..., 1] + r_px, axis=1)) + 1
+    box = np.stack([r0, r1, c0, c1], axis=1).astype(np.int64)
+    box[:, :2] = np.clip(box[:, :2], 0, camera.height)
+    box[:, 2:] = np.clip(box[:, 2:], 0, camera.width)
+    box[near] = (0, camera.height, 0, camera.width)
+    empty = (box[:, 0] >= box[:, 1]) | (box[:, 2] >= box[:, 3])
+    box[empty] = 0
+    return box
 
 
 def body_zbuffer(
-    camera: CameraModel, unit_rays: NDArray[np.float64], inst: Instant
+    camera: CameraModel,
+    unit_rays: NDArray[np.float64],
+    inst: Instant,
+    box: Box | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Ray length to the nearest capsule and the cosine of incidence there.
 
+    ``box`` restricts the work to a pixel window (r0, r1, c0, c1) of the image; the
+    returned arrays then have the window's shape.
+
     Returns
     -------
-    t_mm : ndarray of shape (H, W)
+    t_mm : ndarray of shape (H, W) or the box's shape
         ``inf`` where no capsule is hit.
-    cos_incidence : ndarray of shape (H, W)
+    cos_incidence : ndarray of the same shape
         0 where no capsule is hit.
     """
-    h, w = camera.height, camera.width
-    t_best = np.full((h, w), np.inf)
-    who = np.full((h, w), -1, dtype=np.int32)
-    boxes = []
-    for k in range(inst.capsule_r.shape[0]):
-        box = _capsule_bbox(camera, inst.capsule_a[k], inst.capsule_b[k], inst.capsule_r[k])
-        boxes.append(box)
-        if box is None:
-            continue
-        r0, r1, c0, c1 = box
-        dirs = unit_rays[r0:r1, c0:c1].reshape(-1, 3)
+    R0, R1, C0, C1 = (0, camera.height, 0, camera.width) if box is None else box
+    t_best = np.full((R1 - R0, C1 - C0), np.inf)
+    who = np.full(t_best.shape, -1, dtype=np.int32)
+    boxes = capsule_boxes(camera, inst.capsule_a, inst.capsule_b, inst.capsule_r)
+    boxes[:, :2] = np.clip(boxes[:, :2], R0, R1) - R0
+    boxes[:, 2:] = np.clip(boxes[:, 2:], C0, C1) - C0
+    live = np.flatnonzero((boxes[:, 0] < boxes[:, 1]) & (boxes[:, 2] < boxes[:, 3]))
+    rays = unit_rays[R0:R1, C0:C1]
+    for k in live:
+        r0, r1, c0, c1 = boxes[k]
+        dirs = rays[r0:r1, c0:c1].reshape(-1, 3)
         t = ray_capsules(dirs, inst.capsule_a[k], inst.capsule_b[k], inst.capsule_r[k])
         t = t.reshape(r1 - r0, c1 - c0)
         sub_t = t_best[r0:r1, c0:c1]
         better = t < sub_t
         sub_t[better] = t[better]
         who[r0:r1, c0:c1][better] = k
-    cos_inc = np.zeros((h, w))
-    for k, box in enumerate(boxes):
-        if box is None:
-            continue
-        r0, r1, c0, c1 = box
-        mine = who[r0:r1, c0:c1] == k
-        if not mine.any():
-            continue
-        dirs = unit_rays[r0:r1, c0:c1][mine]
-        pts = dirs * t_best[r0:r1, c0:c1][mine][:, None]
-        n = capsule_normals(pts, inst.capsule_a[k], inst.capsule_b[k])
-        cos_inc[r0:r1, c0:c1][mine] = np.abs(np.einsum("nk,nk->n", n, dirs))
+    cos_inc = np.zeros(t_best.shape)
+    hit = np.flatnonzero(who.ravel() >= 0)
+    if hit.shape[0]:
+        k = who.ravel()[hit]
+        dirs = rays.reshape(-1, 3)[hit]
+        pts = dirs * t_best.ravel()[hit][:, None]
+        n = capsule_normals_paired(pts, inst.capsule_a[k], inst.capsule_b[k])
+        cos_inc.ravel()[hit] = np.abs(np.einsum("nk,nk->n", n, dirs))
     return t_best, cos_inc
 
 
@@ -147,8 +166,8 @@ def sphere_coverage(
 
     Each sphere gets a square pixel window around its projected centre; each pixel is
     split into ``supersampling``^2 sub-pixels whose rays are tested against the sphere
-    and against every capsule whose image box contains them (a sub-sample counts when
-    the sphere is nearer). Sub-samples well outside the projected disc are skipped.
+    and against every capsule whose image box overlaps the window (a sub-sample counts
+    when the sphere is nearer). Sub-samples well outside the projected disc are skipped.
     """
     n_j = len(instants)
     centres = np.stack([i.sphere_c for i in instants])  # (J, S, 3)
@@ -182,25 +201,7 @@ def sphere_coverage(
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     t_sph = ray_spheres_paired(dirs, centres.reshape(-1, 3)[js], np.tile(radii, n_j)[js])
     hit = np.isfinite(t_sph)
-    occluded = np.zeros(hit.shape[0], dtype=bool)
-    j_of = js // n_s
-    for j, inst in enumerate(instants):
-        sel = np.flatnonzero(hit & (j_of == j))
-        if sel.shape[0] == 0:
-            continue
-        u_sel, v_sel = u_k[sel], v_k[sel]
-        for k in range(inst.capsule_r.shape[0]):
-            box = _capsule_bbox(camera, inst.capsule_a[k], inst.capsule_b[k], inst.capsule_r[k])
-            if box is None:
-                continue
-            r0, r1, c0, c1 = box
-            near = sel[(u_sel >= c0 - 1) & (u_sel <= c1) & (v_sel >= r0 - 1) & (v_sel <= r1)]
-            if near.shape[0] == 0:
-                continue
-            a = np.broadcast_to(inst.capsule_a[k], (near.shape[0], 3))
-            b = np.broadcast_to(inst.capsule_b[k], (near.shape[0], 3))
-            t_cap = ray_capsules_paired(dirs[near], a, b, float(inst.capsule_r[k]))
-            occluded[near] |= t_cap < t_sph[near]
+    occluded = _occluded(camera, instants, dirs, t_sph, hit, js, base, half)
     n_cells = n_j * n_s * size * size
     norm = 1.0 / (ss * ss)
     hit_frac = np.bincount(cell, weights=hit * norm, minlength=n_cells)
@@ -212,6 +213,67 @@ def sphere_coverage(
         visible=vis_frac.reshape(shape),
         hit=hit_frac.reshape(shape),
     )
+
+
+def _occluded(
+    camera: CameraModel,
+    instants: list[Instant],
+    dirs: NDArray[np.float64],
+    t_sph: NDArray[np.float64],
+    hit: NDArray[np.bool_],
+    js: NDArray[np.int64],
+    base: NDArray[np.int64],
+    half: int,
+) -> NDArray[np.bool_]:
+    """Which sub-sample rays (N,) meet a capsule before their sphere.
+
+    Each sphere window (``base`` (J, S, 2) +- ``half`` px) is tested only against the
+    capsules whose image box overlaps it, all (sample, capsule) pairs in one call.
+    ``js`` (N,) is the flat (instant, sphere) index of every sample, sorted.
+    """
+    n_j, n_s = base.shape[:2]
+    occluded = np.zeros(hit.shape[0], dtype=bool)
+    hit_idx = np.flatnonzero(hit)
+    if hit_idx.shape[0] == 0:
+        return occluded
+    starts = np.searchsorted(js[hit_idx], np.arange(n_j * n_s + 1))
+    pair_js: list[NDArray[np.int64]] = []
+    pair_a, pair_b, pair_r = [], [], []
+    for j, inst in enumerate(instants):
+        if inst.capsule_r.shape[0] == 0:
+            continue
+        box = capsule_boxes(camera, inst.capsule_a, inst.capsule_b, inst.capsule_r)
+        u, v = base[j, :, 0], base[j, :, 1]
+        overlap = (
+            (v[:, None] + half >= box[None, :, 0] - 1)
+            & (v[:, None] - half <= box[None, :, 1])
+            & (u[:, None] + half >= box[None, :, 2] - 1)
+            & (u[:, None] - half <= box[None, :, 3])
+            & (box[None, :, 0] < box[None, :, 1])
+        )  # (S, K)
+        s_idx, k_idx = np.nonzero(overlap)
+        pair_js.append(j * n_s + s_idx)
+        pair_a.append(inst.capsule_a[k_idx])
+        pair_b.append(inst.capsule_b[k_idx])
+        pair_r.append(inst.capsule_r[k_idx])
+    if not pair_js:
+        return occluded
+    p_js = np.concatenate(pair_js)
+    counts = starts[p_js + 1] - starts[p_js]
+    total = int(counts.sum())
+    if total == 0:
+        return occluded
+    pair_of = np.repeat(np.arange(p_js.shape[0]), counts)
+    first = np.cumsum(counts) - counts
+    sample = hit_idx[starts[p_js][pair_of] + np.arange(total) - first[pair_of]]
+    t_cap = ray_capsules_paired(
+        dirs[sample],
+        np.concatenate(pair_a)[pair_of],
+        np.concatenate(pair_b)[pair_of],
+        np.concatenate(pair_r)[pair_of],
+    )
+    occluded[sample[t_cap < t_sph[sample]]] = True
+    return occluded
 
 
 def interpolate_rays(

@@ -103,9 +103,10 @@ def ray_capsules_paired(
     dirs: NDArray[np.float64],
     a_mm: NDArray[np.float64],
     b_mm: NDArray[np.float64],
-    radius_mm: float,
+    radius_mm: float | NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Intersection of ray ``i`` with capsule ``(a_mm[i], b_mm[i])``: all (N, 3) -> t (N,)."""
+    """Intersection of ray ``i`` with capsule ``(a_mm[i], b_mm[i])``: all (N, 3), radius
+    scalar or (N,) -> t (N,)."""
     ba = b_mm - a_mm
     oa = -a_mm
     baba = np.einsum("nk,nk->n", ba, ba)
@@ -128,13 +129,15 @@ def ray_capsules_paired(
     return np.where(side, t_side, t)
 
 
-def capsule_normals(
+def capsule_normals_paired(
     points_mm: NDArray[np.float64], a_mm: NDArray[np.float64], b_mm: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Outward unit normals of a capsule's surface at points on it: (N, 3) -> (N, 3)."""
+    """Outward unit normals at points on capsules: point ``i`` on capsule ``(a_mm[i],
+    b_mm[i])``, all (N, 3) -> (N, 3)."""
     ba = b_mm - a_mm
-    baba = float(ba @ ba)
-    s = np.clip(((points_mm - a_mm) @ ba) / baba, 0.0, 1.0) if baba > 1e-9 else 0.0
-    axis_pt = a_mm + np.asarray(s)[..., None] * ba
-    n = points_mm - axis_pt
+    baba = np.einsum("nk,nk->n", ba, ba)
+    proj = np.einsum("nk,nk->n", points_mm - a_mm, ba)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(baba > 1e-9, np.clip(proj / baba, 0.0, 1.0), 0.0)
+    n = points_mm - (a_mm + s[:, None] * ba)
     return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
