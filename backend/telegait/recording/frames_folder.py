@@ -219,10 +219,9 @@ class FolderRecording:
                 f"{path} has shape {image.shape}, session.json says {shape} "
                 "(16-bit single-channel images of the camera's size)"
             )
-        pixels: NDArray[np.uint16] = (
-            np.ascontiguousarray(image[:, ::-1]) if self.mirrored else image
-        )
-        return pixels
+        if self.mirrored:
+            image = image[:, ::-1]
+        return np.ascontiguousarray(image, dtype=np.uint16)
 
     def read_frame(self, index: int) -> Frame:
         """Read frame ``index`` (0 <= index < n_frames)."""
