@@ -58,9 +58,7 @@ def test_a_missing_recording_is_a_one_line_failure(tmp_path: Path, capsys) -> No
     assert "Traceback" not in err
 
 
-def test_importing_something_that_is_no_recording_names_the_problem(
-    tmp_path: Path, capsys
-) -> None:
+def test_importing_something_that_is_no_recording_names_the_problem(tmp_path: Path, capsys) -> None:
     (tmp_path / "empty").mkdir()
     assert main(["import", str(tmp_path / "empty"), str(tmp_path / "x.tgr")]) == 1
     assert "neither a kinect-v2-frames/1 folder" in capsys.readouterr().err

@@ -92,7 +92,9 @@ class CameraModel:
         for name in ("width", "height"):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
-                raise CameraParameterError(f"camera {name} must be a positive integer, got {value!r}")
+                raise CameraParameterError(
+                    f"camera {name} must be a positive integer, got {value!r}"
+                )
         if self.fx <= 0 or self.fy <= 0:
             raise CameraParameterError(
                 f"focal lengths must be positive, got fx={self.fx}, fy={self.fy}"
