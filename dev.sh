@@ -20,7 +20,7 @@ setup() {
   if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "==> installing TeleGait and its dependencies" >&2
     "$VENV/bin/python" -m pip install --quiet --upgrade pip
-    "$VENV/bin/python" -m pip install --quiet -e "backend[dev]" -e capture-agent
+    "$VENV/bin/python" -m pip install --quiet -e "backend[dev,server]" -e capture-agent
     echo "$want" > "$stamp"
   fi
 }

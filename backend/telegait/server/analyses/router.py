@@ -1,0 +1,202 @@
+from __future__ import annotations
+
+import datetime as dt
+import json
+import uuid
+from typing import Annotated
+
+import numpy as np
+from fastapi import APIRouter, Query, Request, Response
+
+from telegait.server.analyses import exports
+from telegait.server.analyses import service as analyses_service
+from telegait.server.analyses.schemas import (
+    AnalysisOut,
+    AnalysisSummary,
+    CurveOut,
+    CurvesOut,
+    ExportFormat,
+    ReprocessIn,
+    ReprocessOut,
+    SubjectModelOut,
+    TrajectoriesOut,
+    TrendOut,
+    TrendPoint,
+)
+from telegait.server.core.deps import Admin, Ctx, DbSession, ReadReports
+from telegait.server.core.errors import errors
+from telegait.server.patients import service as patients_service
+
+router = APIRouter(prefix="/api/v1", tags=["analyses"])
+
+_MEDIA = {"csv": "text/csv", "json": "application/json", "c3d": "application/octet-stream",
+          "trc": "text/plain"}  # fmt: skip
+
+
+def _out(a) -> AnalysisOut:
+    return AnalysisOut(**AnalysisSummary.model_validate(a).model_dump(), report=a.report,
+                       corrected=a.original_report is not None)  # fmt: skip
+
+
+@router.get("/patients/{patient_id}/analyses", operation_id="analyses_list",
+            response_model=list[AnalysisSummary], responses=errors(401, 403, 404, 422))  # fmt: skip
+def list_analyses(
+    patient_id: uuid.UUID,
+    principal: ReadReports,
+    session: DbSession,
+    status: Annotated[str | None, Query(pattern="^(ok|insufficient|failed)$")] = None,
+    limit: Annotated[int, Query(ge=1, le=500)] = 50,
+    offset: Annotated[int, Query(ge=0, le=1_000_000)] = 0,
+) -> list[AnalysisSummary]:
+    """The patient's analyses (current pipeline version), newest first."""
+    rows = analyses_service.list_analyses(session=session, principal=principal,
+                                          patient_id=patient_id, status=status, limit=limit,
+                                          offset=offset)  # fmt: skip
+    return [AnalysisSummary.model_validate(a) for a in rows]
+
+
+@router.get("/patients/{patient_id}/trends", operation_id="trends_get", response_model=TrendOut,
+            responses=errors(400, 401, 403, 404, 422))  # fmt: skip
+def get_trend(
+    patient_id: uuid.UUID,
+    principal: ReadReports,
+    session: DbSession,
+    parameter: Annotated[
+        str,
+        Query(
+            min_length=1,
+            max_length=200,
+            description=(
+                "A key number (walking_speed_m_s, cadence_steps_min, ...) or a dotted "
+                "path into the report, e.g. sides.R.statistics.stance_pct.mean"
+            ),
+        ),
+    ],
+    since: dt.datetime | None = None,
+    until: dt.datetime | None = None,
+) -> TrendOut:
+    """One report parameter over time."""
+    rows = analyses_service.trend(session=session, principal=principal, patient_id=patient_id,
+                                  parameter=parameter, since=since, until=until)  # fmt: skip
+    points = [TrendPoint(analysis_id=i, recorded_at=t, status=s, value=v) for i, t, s, v in rows]
+    return TrendOut(parameter=parameter, points=points)
+
+
+@router.get("/analyses/{analysis_id}", operation_id="analyses_get", response_model=AnalysisOut,
+            responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_analysis(analysis_id: uuid.UUID, principal: ReadReports, session: DbSession) -> AnalysisOut:
+    """One analysis with its full GaitReport."""
+    return _out(
+        analyses_service.read_analysis(
+            session=session, principal=principal, analysis_id=analysis_id, action="analysis.read"
+        )
+    )
+
+
+@router.get("/analyses/{analysis_id}/curves", operation_id="analyses_curves",
+            response_model=CurvesOut, responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_curves(analysis_id: uuid.UUID, principal: ReadReports, session: DbSession) -> CurvesOut:
+    """Mean and SD of each sagittal angle over the gait cycle (0-100 %), per side."""
+    a = analyses_service.read_analysis(
+        session=session, principal=principal, analysis_id=analysis_id, action="analysis.curves"
+    )
+    curves = [
+        CurveOut(
+            side=side,
+            angle=angle,
+            n_strides=c.get("n_strides", 0),
+            mean_deg=c.get("mean_deg"),
+            sd_deg=c.get("sd_deg"),
+        )
+        for side, s in a.report.get("sides", {}).items()
+        for angle, c in s.get("curves", {}).items()
+    ]
+    return CurvesOut(cycle_pct=a.report.get("cycle_pct", []), curves=curves)
+
+
+@router.get("/analyses/{analysis_id}/trajectories", operation_id="analyses_trajectories",
+            response_model=TrajectoriesOut, responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_trajectories(
+    analysis_id: uuid.UUID,
+    principal: ReadReports,
+    session: DbSession,
+    ctx: Ctx,
+    step: Annotated[int, Query(ge=1, le=100, description="Keep every step-th frame")] = 1,
+) -> TrajectoriesOut:
+    """The labelled 3D marker trajectories the analysis used (mm)."""
+    a = analyses_service.read_analysis(
+        session=session,
+        principal=principal,
+        analysis_id=analysis_id,
+        action="analysis.trajectories",
+    )
+    tr = analyses_service.load_trajectories(ctx, a)
+    xyz = tr.xyz_mm[::step]
+    nested = np.where(np.isfinite(xyz), np.round(xyz, 2), np.nan).tolist()
+    nested = [[[None if v != v else v for v in p] for p in f] for f in nested]
+    return TrajectoriesOut(marker_names=list(tr.marker_names), t_s=tr.t_s[::step].tolist(),
+                           xyz_mm=nested, floor_normal=tr.floor_normal.tolist(),
+                           floor_offset_mm=tr.floor_offset_mm)  # fmt: skip
+
+
+@router.get(
+    "/analyses/{analysis_id}/export/{fmt}", operation_id="analyses_export",
+    responses={**errors(401, 403, 404, 422), 200: {"content": {
+        "text/csv": {}, "application/octet-stream": {}, "text/plain": {}}}},
+)  # fmt: skip
+def export_analysis(
+    analysis_id: uuid.UUID, fmt: ExportFormat, principal: ReadReports, session: DbSession,
+    ctx: Ctx,
+) -> Response:  # fmt: skip
+    """Strides as CSV, the report as JSON, labelled trajectories as TRC (OpenSim) or C3D."""
+    a = analyses_service.read_analysis(
+        session=session,
+        principal=principal,
+        analysis_id=analysis_id,
+        action=f"analysis.export.{fmt}",
+    )
+    if fmt == "csv":
+        body: bytes | str = exports.strides_csv(a.report)
+    elif fmt == "json":
+        body = json.dumps(a.report)
+    elif fmt == "trc":
+        body = exports.trc(analyses_service.load_trajectories(ctx, a), f"{a.id}.trc")
+    else:
+        body = exports.c3d(analyses_service.load_trajectories(ctx, a), a.report)
+    headers = {"Content-Disposition": f'attachment; filename="{a.id}.{fmt}"'}
+    return Response(content=body, media_type=_MEDIA[fmt], headers=headers)
+
+
+@router.get("/analyses/{analysis_id}/fhir", operation_id="analyses_fhir",
+            responses=errors(401, 403, 404, 422))  # fmt: skip
+def export_fhir(
+    analysis_id: uuid.UUID, principal: ReadReports, session: DbSession, request: Request
+) -> dict:
+    """FHIR R4 Bundle of Observations: walking speed, step length, cadence, double support,
+    step length asymmetry."""
+    a = analyses_service.read_analysis(
+        session=session, principal=principal, analysis_id=analysis_id, action="analysis.export.fhir"
+    )
+    patient = patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                           patient_id=a.patient_id)  # fmt: skip
+    return exports.fhir_bundle(a, patient, str(request.base_url).rstrip("/") + "/fhir")
+
+
+@router.get("/patients/{patient_id}/model", operation_id="subject_models_get",
+            response_model=SubjectModelOut, responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_model(patient_id: uuid.UUID, principal: ReadReports, session: DbSession):
+    """The patient's latest subject model."""
+    return SubjectModelOut.model_validate(
+        analyses_service.read_model(session=session, principal=principal, patient_id=patient_id)
+    )
+
+
+@router.post("/admin/reprocess", operation_id="admin_reprocess", response_model=ReprocessOut,
+             status_code=202, responses=errors(401, 403, 404, 413, 422))  # fmt: skip
+def reprocess(body: ReprocessIn, principal: Admin, session: DbSession, ctx: Ctx) -> ReprocessOut:
+    """Re-run the analysis of the clinic's sessions with the installed pipeline version."""
+    version, n = analyses_service.reprocess(
+        session=session, ctx=ctx, clinic_id=principal.clinic_id, patient_id=body.patient_id,
+        only_outdated=body.only_outdated, actor=principal,
+    )  # fmt: skip
+    return ReprocessOut(pipeline_version=version, n_jobs=n)

@@ -1,0 +1,90 @@
+from __future__ import annotations
+
+import datetime as dt
+import uuid
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from telegait.server.accounts.schemas import Strict
+
+
+class AnalysisSummary(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+    id: uuid.UUID
+    recording_id: uuid.UUID
+    patient_id: uuid.UUID
+    pipeline_version: str
+    recorded_at: dt.datetime
+    status: str
+    walking_speed_m_s: float | None
+    cadence_steps_min: float | None
+    step_length_mm: float | None
+    stride_length_mm: float | None
+    double_support_pct: float | None
+    step_length_si_pct: float | None
+    gps_deg: float | None
+    n_strides_used: int
+    created_at: dt.datetime
+
+
+class AnalysisOut(AnalysisSummary):
+    report: dict[str, Any] = Field(description="The full GaitReport (telegait.gait.report)")
+    corrected: bool
+
+
+class TrendPoint(BaseModel):
+    analysis_id: uuid.UUID
+    recorded_at: dt.datetime
+    status: str
+    value: float | None
+
+
+class TrendOut(BaseModel):
+    parameter: str
+    points: list[TrendPoint]
+
+
+class CurveOut(BaseModel):
+    side: str
+    angle: str
+    n_strides: int
+    mean_deg: list[float] | None
+    sd_deg: list[float] | None
+
+
+class CurvesOut(BaseModel):
+    cycle_pct: list[float]
+    curves: list[CurveOut]
+
+
+class TrajectoriesOut(BaseModel):
+    marker_names: list[str]
+    t_s: list[float]
+    xyz_mm: list[list[list[float | None]]] = Field(description="(frames, markers, 3); null=gap")
+    floor_normal: list[float]
+    floor_offset_mm: float
+
+
+class SubjectModelOut(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+    id: uuid.UUID
+    version: int
+    created_at: dt.datetime
+    data: dict[str, Any]
+
+
+class ReprocessIn(Strict):
+    patient_id: uuid.UUID | None = None
+    only_outdated: bool = Field(True, description="Only recordings without a current-version "
+                                "analysis; False re-runs every one")  # fmt: skip
+
+
+class ReprocessOut(BaseModel):
+    pipeline_version: str
+    n_jobs: int
+
+
+ExportFormat = Literal["csv", "json", "c3d", "trc"]

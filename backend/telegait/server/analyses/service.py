@@ -1,0 +1,247 @@
+"""Analyses: store a pipeline result (idempotent per recording and version), read reports."""
+
+from __future__ import annotations
+
+import uuid
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sqlalchemy import select, update
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from telegait.server.analyses.models import Analysis, SubjectModel
+from telegait.server.analyses.pipeline import (
+    load_pipeline,
+    trajectories_from_npz,
+    trajectories_to_npz,
+)
+from telegait.server.audit import service as audit_service
+from telegait.server.core.context import ServerContext
+from telegait.server.core.errors import BadRequest, NotFound
+from telegait.server.core.security import Principal
+from telegait.server.patients import service as patients_service
+from telegait.server.recordings.models import Recording
+
+KEY_COLUMNS = (
+    "walking_speed_m_s", "cadence_steps_min", "step_length_mm", "stride_length_mm",
+    "double_support_pct", "step_length_si_pct", "gps_deg", "n_strides_used",
+)  # fmt: skip
+
+
+def _mean(stat: dict | None) -> float | None:
+    return None if not stat else stat.get("mean")
+
+
+def _side_mean(report: dict, name: str) -> float | None:
+    values = [
+        _mean(side.get("statistics", {}).get(name)) for side in report.get("sides", {}).values()
+    ]
+    values = [v for v in values if v is not None]
+    return float(np.mean(values)) if values else None
+
+
+def key_numbers(report: dict[str, Any]) -> dict[str, Any]:
+    """The report's headline numbers, stored as columns for trends and filters."""
+    return {
+        "walking_speed_m_s": _mean(report.get("walking_speed_m_s")),
+        "cadence_steps_min": _mean(report.get("cadence_steps_min")),
+        "step_length_mm": _side_mean(report, "step_length_mm"),
+        "stride_length_mm": _side_mean(report, "stride_length_mm"),
+        "double_support_pct": _side_mean(report, "double_support_pct"),
+        "step_length_si_pct": (report.get("symmetry_index_pct") or {}).get("step_length_mm"),
+        "gps_deg": report.get("gps_deg"),
+        "n_strides_used": sum(s.get("n_strides_used", 0) for s in report.get("sides", {}).values()),
+    }
+
+
+def latest_model(*, session: Session, patient_id: uuid.UUID) -> SubjectModel | None:
+    return session.scalar(
+        select(SubjectModel).where(SubjectModel.patient_id == patient_id)
+        .order_by(SubjectModel.version.desc())
+    )  # fmt: skip
+
+
+def analyse(
+    ctx: ServerContext, *, session: Session, recording: Recording, path: Path,
+    calibration_path: Path | None, force: bool = False,
+) -> Analysis:  # fmt: skip
+    """Run the pipeline on a recording unless its analysis for this version exists."""
+    func, version = load_pipeline(ctx.config.settings.pipeline)
+    existing = session.scalar(
+        select(Analysis).where(Analysis.recording_id == recording.id,
+                               Analysis.pipeline_version == version)
+    )  # fmt: skip
+    if existing is not None and not force:
+        return existing
+    model = latest_model(session=session, patient_id=recording.patient_id)
+    report, new_model, trajectories = func(path, calibration_path, model.data if model else None)
+    report_json = report.model_dump(mode="json")
+    analysis = existing or Analysis(
+        id=uuid.uuid4(),
+        recording_id=recording.id,
+        patient_id=recording.patient_id,
+        pipeline_version=version,
+    )
+    analysis.recorded_at = recording.recorded_at or recording.created_at
+    analysis.status = report.status
+    analysis.report, analysis.original_report = report_json, None
+    for name, value in key_numbers(report_json).items():
+        setattr(analysis, name, value)
+    if trajectories is not None:
+        analysis.trajectories_blob_key = f"analyses/{analysis.id}/trajectories.npz"
+        ctx.blobs.put_bytes(analysis.trajectories_blob_key, trajectories_to_npz(trajectories))
+    session.execute(
+        update(Analysis).where(Analysis.recording_id == recording.id,
+                               Analysis.pipeline_version != version).values(current=False)
+    )  # fmt: skip
+    analysis.current = True
+    try:
+        with session.begin_nested():
+            session.add(analysis)
+    except IntegrityError:  # another worker stored it first: keep that one
+        return session.scalar(
+            select(Analysis).where(
+                Analysis.recording_id == recording.id, Analysis.pipeline_version == version
+            )
+        )
+    if new_model is not None and (model is None or model.data != new_model):
+        session.add(SubjectModel(patient_id=recording.patient_id,
+                                 version=(model.version + 1) if model else 1, data=new_model,
+                                 analysis_id=analysis.id))  # fmt: skip
+    session.flush()
+    return analysis
+
+
+def current_for_recordings(*, session: Session, ids: list[uuid.UUID]) -> dict[uuid.UUID, Analysis]:
+    if not ids:
+        return {}
+    rows = session.scalars(
+        select(Analysis).where(Analysis.recording_id.in_(ids), Analysis.current.is_(True))
+    )
+    return {a.recording_id: a for a in rows}
+
+
+def read_analysis(
+    *, session: Session, principal: Principal, analysis_id: uuid.UUID, action: str
+) -> Analysis:
+    """The analysis if its patient is in the caller's clinic (404 otherwise), audited."""
+    analysis = session.get(Analysis, analysis_id)
+    if analysis is None:
+        raise NotFound("no such analysis")
+    patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                 patient_id=analysis.patient_id)  # fmt: skip
+    audit_service.record(session=session, actor=principal, action=action,
+                         patient_id=analysis.patient_id, resource_type="analysis",
+                         resource_id=analysis.id)  # fmt: skip
+    return analysis
+
+
+def list_analyses(
+    *, session: Session, principal: Principal, patient_id: uuid.UUID, status: str | None,
+    limit: int, offset: int,
+) -> list[Analysis]:  # fmt: skip
+    patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                 patient_id=patient_id)  # fmt: skip
+    q = select(Analysis).where(Analysis.patient_id == patient_id, Analysis.current.is_(True))
+    if status:
+        q = q.where(Analysis.status == status)
+    q = q.order_by(Analysis.recorded_at.desc(), Analysis.id).limit(limit).offset(offset)
+    rows = list(session.scalars(q))
+    audit_service.record(session=session, actor=principal, action="analysis.list",
+                         patient_id=patient_id, detail={"n": len(rows)})  # fmt: skip
+    return rows
+
+
+def _lookup(report: dict[str, Any], path: str) -> float | None:
+    node: Any = report
+    for key in path.split("."):
+        if isinstance(node, dict) and key in node:
+            node = node[key]
+        elif isinstance(node, list) and key.isdigit() and int(key) < len(node):
+            node = node[int(key)]
+        else:
+            return None
+    return float(node) if isinstance(node, int | float) and not isinstance(node, bool) else None
+
+
+def trend(
+    *, session: Session, principal: Principal, patient_id: uuid.UUID, parameter: str,
+    since: Any, until: Any,
+) -> list[tuple[Analysis, float | None]]:  # fmt: skip
+    """Values of ``parameter`` over time: a key column, or a dotted path into the report."""
+    patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                 patient_id=patient_id)  # fmt: skip
+    column = parameter in KEY_COLUMNS
+    if not column and not all(part.replace("_", "").isalnum() for part in parameter.split(".")):
+        raise BadRequest(f"parameter {parameter!r} is neither a key number nor a report path")
+    where = [Analysis.patient_id == patient_id, Analysis.current.is_(True)]
+    if since is not None:
+        where.append(Analysis.recorded_at >= since)
+    if until is not None:
+        where.append(Analysis.recorded_at < until)
+    if column:
+        q = select(Analysis.id, Analysis.recorded_at, Analysis.status,
+                   getattr(Analysis, parameter)).where(*where)  # fmt: skip
+    else:
+        q = select(Analysis.id, Analysis.recorded_at, Analysis.status,
+                   Analysis.report).where(*where)  # fmt: skip
+    rows = session.execute(q.order_by(Analysis.recorded_at, Analysis.id)).all()
+    audit_service.record(session=session, actor=principal, action="analysis.trend",
+                         patient_id=patient_id, detail={"parameter": parameter})  # fmt: skip
+    if column:
+        return [(r[0], r[1], r[2], r[3]) for r in rows]
+    return [(r[0], r[1], r[2], _lookup(r[3], parameter)) for r in rows]
+
+
+def load_trajectories(ctx: ServerContext, analysis: Analysis):
+    if analysis.trajectories_blob_key is None:
+        raise NotFound("this analysis has no stored trajectories")
+    return trajectories_from_npz(ctx.blobs.get_bytes(analysis.trajectories_blob_key))
+
+
+def read_model(*, session: Session, principal: Principal, patient_id: uuid.UUID) -> SubjectModel:
+    patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                 patient_id=patient_id)  # fmt: skip
+    model = latest_model(session=session, patient_id=patient_id)
+    if model is None:
+        raise NotFound("the patient has no subject model yet")
+    audit_service.record(session=session, actor=principal, action="model.read",
+                         patient_id=patient_id, resource_type="subject_model",
+                         resource_id=model.id)  # fmt: skip
+    return model
+
+
+def reprocess(
+    *, session: Session, ctx: ServerContext, clinic_id: uuid.UUID | None,
+    patient_id: uuid.UUID | None, only_outdated: bool, actor: Principal | None,
+) -> tuple[str, int]:  # fmt: skip
+    """Queue ``recordings.process`` (forced) for sessions needing the installed pipeline."""
+    from telegait.server.jobs import service as jobs_service
+    from telegait.server.patients.models import Patient
+
+    _, version = load_pipeline(ctx.config.settings.pipeline)
+    if patient_id is not None and clinic_id is not None:
+        patients_service.get_patient(session=session, clinic_id=clinic_id, patient_id=patient_id)
+    q = (
+        select(Recording)
+        .join(Patient, Patient.id == Recording.patient_id)
+        .where(Recording.kind == "session", Recording.state == "complete")
+    )
+    if clinic_id is not None:
+        q = q.where(Patient.clinic_id == clinic_id)
+    if patient_id is not None:
+        q = q.where(Recording.patient_id == patient_id)
+    if only_outdated:
+        done = select(Analysis.recording_id).where(Analysis.pipeline_version == version)
+        q = q.where(Recording.id.not_in(done))
+    n = 0
+    for rec in session.scalars(q):
+        jobs_service.create_job(session=session, queue=ctx.queue, kind="recordings.process",
+                                recording_id=rec.id, args={"force": not only_outdated},
+                                max_attempts=ctx.config.settings.job_max_attempts)  # fmt: skip
+        n += 1
+    audit_service.record(session=session, actor=actor, action="analysis.reprocess",
+                         detail={"n": n, "version": version})  # fmt: skip
+    return version, n

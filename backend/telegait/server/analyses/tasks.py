@@ -1,0 +1,3 @@
+"""Actors of the analyses domain (reprocessing reuses ``recordings.process`` with force)."""
+
+ACTORS: dict = {}

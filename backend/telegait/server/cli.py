@@ -1,0 +1,172 @@
+"""Server commands: ``serve``, ``worker``, ``db upgrade|downgrade|current``, ``reprocess``,
+``create-clinic``. Registered into ``telegait`` with :func:`register` when the extra
+``server`` is installed; also runnable as ``python -m telegait.server.cli``.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+from typing import Annotated
+
+import typer
+
+from telegait.config import get_settings
+from telegait.server.core.config import resolve
+
+server_app = typer.Typer(help="The TeleGait processing service.", no_args_is_help=True,
+                         add_completion=False, pretty_exceptions_enable=False)  # fmt: skip
+db_app = typer.Typer(help="Create, upgrade or inspect the service database.",
+                     no_args_is_help=True)  # fmt: skip
+server_app.add_typer(db_app, name="db")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the server commands to the core ``telegait`` app."""
+    for command in server_app.registered_commands:
+        app.registered_commands.append(command)
+    app.add_typer(db_app, name="db")
+
+
+def _url() -> str:
+    return resolve(get_settings()).database_url
+
+
+@db_app.command("upgrade")
+def db_upgrade(revision: str = "head") -> None:
+    """Create the database or upgrade it to ``revision``.
+
+    Example: ``TELEGAIT_SERVER__DATABASE_URL=postgresql+psycopg://... telegait db upgrade``
+    """
+    from telegait.server.core import migrate
+
+    migrate.upgrade(_url(), revision)
+    typer.echo(f"database at revision {migrate.current(_url())}")
+
+
+@db_app.command("downgrade")
+def db_downgrade(revision: str = typer.Argument(..., help="Target revision, or 'base'")) -> None:
+    """Downgrade the database to ``revision``.
+
+    Example: ``telegait db downgrade base``
+    """
+    from telegait.server.core import migrate
+
+    migrate.downgrade(_url(), revision)
+    typer.echo(f"database at revision {migrate.current(_url())}")
+
+
+@db_app.command("current")
+def db_current() -> None:
+    """Print the database's revision and the code's head.
+
+    Example: ``telegait db current``
+    """
+    from telegait.server.core import migrate
+
+    typer.echo(f"current: {migrate.current(_url())}\nhead: {migrate.head()}")
+
+
+@server_app.command("worker")
+def worker(threads: Annotated[int, typer.Option(min=1, max=32)] = 1) -> None:
+    """Run a worker process: consume jobs from the configured queue until stopped.
+
+    Example: ``TELEGAIT_SERVER__QUEUE_URL=redis://queue:6379/0 telegait worker``
+    """
+    from telegait.server.core.context import ServerContext
+    from telegait.server.jobs.worker import run_worker
+
+    logging.basicConfig(level=get_settings().log_level,
+                        format="%(asctime)s %(process)d %(name)s %(message)s")  # fmt: skip
+    run_worker(ServerContext.from_settings(), threads=threads)
+
+
+@server_app.command("serve")
+def serve(
+    host: str = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=1, max=65535)] = 8000,
+    workers: Annotated[int | None, typer.Option(min=0, max=64,
+                                                help="Worker processes")] = None,
+    migrate_db: Annotated[bool, typer.Option("--migrate/--no-migrate",
+                                             help="Upgrade an embedded SQLite database")] = True,
+) -> None:  # fmt: skip
+    """Start the API and N local worker processes (embedded mode: nothing else needed).
+
+    Example: ``telegait serve --port 8000 --workers 2``
+    """
+    import uvicorn
+
+    from telegait.server.core import migrate
+    from telegait.server.main import create_app
+
+    config = resolve(get_settings())
+    if migrate_db and config.database_url.startswith("sqlite"):
+        migrate.upgrade(config.database_url)
+    n = config.settings.workers if workers is None else workers
+    procs = [subprocess.Popen([sys.executable, "-m", "telegait.server.cli", "worker"],
+                              env=os.environ.copy()) for _ in range(n)]  # fmt: skip
+    typer.echo(f"TeleGait API on http://{host}:{port}/docs with {n} worker processes")
+    try:
+        uvicorn.run(create_app(), host=host, port=port, log_level="warning")
+    finally:
+        for p in procs:
+            p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 10
+        for p in procs:
+            try:
+                p.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@server_app.command("reprocess")
+def reprocess(
+    all_sessions: Annotated[
+        bool, typer.Option("--all", help="Re-run even up-to-date ones")
+    ] = False,
+) -> None:
+    """Queue the analysis of every session without a result of the installed pipeline.
+
+    Example: ``telegait reprocess``
+    """
+    from telegait.server.analyses import service as analyses_service
+    from telegait.server.core.context import ServerContext
+    from telegait.server.core.db import session_scope
+
+    ctx = ServerContext.from_settings()
+    with session_scope(ctx.sessionmaker) as session:
+        version, n = analyses_service.reprocess(session=session, ctx=ctx, clinic_id=None,
+                                                patient_id=None, only_outdated=not all_sessions,
+                                                actor=None)  # fmt: skip
+    typer.echo(f"queued {n} sessions for pipeline {version}")
+
+
+@server_app.command("create-clinic")
+def create_clinic(
+    name: str,
+    admin_email: Annotated[str, typer.Option()],
+    admin_password: Annotated[str, typer.Option(envvar="TELEGAIT_ADMIN_PASSWORD")],
+) -> None:
+    """Create a clinic with its first admin user.
+
+    Example: ``telegait create-clinic "Gait Lab" --admin-email a@lab.org --admin-password ...``
+    """
+    from telegait.server.accounts import service as accounts_service
+    from telegait.server.core.context import ServerContext
+    from telegait.server.core.db import session_scope
+
+    ctx = ServerContext.from_settings()
+    with session_scope(ctx.sessionmaker) as session:
+        clinic = accounts_service.create_clinic(session=session, name=name)
+        user = accounts_service.create_user(session=session, clinic_id=clinic.id,
+                                            email=admin_email, name="Administrator",
+                                            role="admin", password=admin_password)  # fmt: skip
+        typer.echo(f"clinic {clinic.id}\nadmin {user.id} <{user.email}>")
+
+
+if __name__ == "__main__":
+    server_app()

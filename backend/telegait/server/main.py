@@ -1,0 +1,44 @@
+"""The FastAPI application: ``create_app(ctx)``; served by ``telegait serve`` (uvicorn)."""
+
+from __future__ import annotations
+
+from fastapi import FastAPI
+
+from telegait.server.accounts.router import router as accounts_router
+from telegait.server.analyses.router import router as analyses_router
+from telegait.server.audit.router import router as audit_router
+from telegait.server.core.context import ServerContext
+from telegait.server.core.errors import install_handlers
+from telegait.server.core.limits import BodyLimitMiddleware, TokenBucket
+from telegait.server.devices.router import router as devices_router
+from telegait.server.patients.router import router as patients_router
+from telegait.server.recordings.router import ingest as ingest_router
+from telegait.server.recordings.router import router as recordings_router
+
+API_VERSION = "1.0.0"
+
+
+def create_app(ctx: ServerContext | None = None) -> FastAPI:
+    """The API with every router, the error handlers and the request limits."""
+    ctx = ctx or ServerContext.from_settings()
+    s = ctx.config.settings
+    app = FastAPI(
+        title="TeleGait processing service",
+        version=API_VERSION,
+        description="Ingest for capture agents, results for the dashboard and integrations.",
+    )
+    app.state.ctx = ctx
+    app.state.rate_limiter = TokenBucket(s.device_rate_per_s, s.device_burst)
+    install_handlers(app)
+    for router in (accounts_router, patients_router, devices_router, ingest_router,
+                   recordings_router, analyses_router, audit_router):  # fmt: skip
+        app.include_router(router)
+
+    @app.get("/healthz", operation_id="health", tags=["health"])
+    def health() -> dict[str, str]:
+        """Liveness: the process answers."""
+        return {"status": "ok"}
+
+    app.add_middleware(BodyLimitMiddleware, json_bytes=s.max_json_body_bytes,
+                       part_bytes=s.max_part_bytes)  # fmt: skip
+    return app

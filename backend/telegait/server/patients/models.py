@@ -1,0 +1,32 @@
+"""Patients of a clinic and the prescription their capture agent follows."""
+
+from __future__ import annotations
+
+import datetime as dt
+import uuid
+
+from sqlalchemy import ForeignKey, String, UniqueConstraint
+from sqlalchemy.orm import Mapped, mapped_column
+
+from telegait.server.core.db import Base, CreatedMixin, IdMixin, utcnow
+
+
+class Patient(IdMixin, CreatedMixin, Base):
+    __tablename__ = "patients"
+    __table_args__ = (UniqueConstraint("clinic_id", "ref"),)
+
+    clinic_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("clinics.id"), index=True)
+    ref: Mapped[str] = mapped_column(String(64))
+    display_name: Mapped[str] = mapped_column(String(200))
+    height_mm: Mapped[float | None]
+    birth_year: Mapped[int | None]
+
+
+class Prescription(IdMixin, Base):
+    __tablename__ = "prescriptions"
+
+    patient_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("patients.id"), unique=True)
+    sessions_per_week: Mapped[int]
+    passes_per_session: Mapped[int]
+    updated_by: Mapped[uuid.UUID | None] = mapped_column(ForeignKey("users.id"))
+    updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow)

@@ -1,0 +1,103 @@
+from __future__ import annotations
+
+import uuid
+from typing import Annotated
+
+from fastapi import APIRouter, Query
+
+from telegait.server.audit import service as audit_service
+from telegait.server.core.deps import DbSession, ReadPatients, WritePatients
+from telegait.server.core.errors import errors
+from telegait.server.patients import service as patients_service
+from telegait.server.patients.schemas import (
+    PatientIn,
+    PatientOut,
+    PatientPage,
+    PatientPatch,
+    PatientSummary,
+    PrescriptionIn,
+    PrescriptionOut,
+)
+
+router = APIRouter(prefix="/api/v1/patients", tags=["patients"])
+
+
+@router.get("", operation_id="patients_list", response_model=PatientPage,
+            responses=errors(401, 403, 422))  # fmt: skip
+def list_patients(
+    principal: ReadPatients,
+    session: DbSession,
+    q: Annotated[str | None, Query(max_length=100, description="Name or ref contains")] = None,
+    limit: Annotated[int, Query(ge=1, le=500)] = 50,
+    offset: Annotated[int, Query(ge=0, le=1_000_000)] = 0,
+) -> PatientPage:
+    """The clinic's patients with their latest session, paginated."""
+    rows, total = patients_service.list_patients(
+        session=session, principal=principal, q=q, limit=limit, offset=offset
+    )
+    items = [
+        PatientSummary(
+            **PatientOut.model_validate(p).model_dump(),
+            n_sessions=n,
+            last_session_at=last,
+            last_walking_speed_m_s=speed,
+        )
+        for p, n, last, speed in rows
+    ]
+    return PatientPage(items=items, total=total, limit=limit, offset=offset)
+
+
+@router.post("", operation_id="patients_create", response_model=PatientOut, status_code=201,
+             responses=errors(401, 403, 409, 413, 422))  # fmt: skip
+def create_patient(body: PatientIn, principal: WritePatients, session: DbSession) -> PatientOut:
+    """Add a patient to the clinic."""
+    patient = patients_service.create_patient(session=session, principal=principal, data=body)
+    return PatientOut.model_validate(patient)
+
+
+@router.get("/{patient_id}", operation_id="patients_get", response_model=PatientOut,
+            responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_patient(patient_id: uuid.UUID, principal: ReadPatients, session: DbSession) -> PatientOut:
+    """One patient."""
+    patient = patients_service.read_patient(
+        session=session, principal=principal, patient_id=patient_id
+    )
+    return PatientOut.model_validate(patient)
+
+
+@router.patch("/{patient_id}", operation_id="patients_update", response_model=PatientOut,
+              responses=errors(401, 403, 404, 413, 422))  # fmt: skip
+def update_patient(
+    patient_id: uuid.UUID, body: PatientPatch, principal: WritePatients, session: DbSession
+) -> PatientOut:
+    """Change a patient's details."""
+    patient = patients_service.update_patient(
+        session=session, principal=principal, patient_id=patient_id, data=body
+    )
+    return PatientOut.model_validate(patient)
+
+
+@router.get("/{patient_id}/prescription", operation_id="prescriptions_get",
+            response_model=PrescriptionOut, responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_prescription(
+    patient_id: uuid.UUID, principal: ReadPatients, session: DbSession
+) -> PrescriptionOut:
+    """How many sessions per week and walking passes per session the patient is asked for."""
+    patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                 patient_id=patient_id)  # fmt: skip
+    audit_service.record(session=session, actor=principal, action="prescription.read",
+                         patient_id=patient_id)  # fmt: skip
+    rx = patients_service.get_prescription(session=session, patient_id=patient_id)
+    return PrescriptionOut.model_validate(rx)
+
+
+@router.put("/{patient_id}/prescription", operation_id="prescriptions_set",
+            response_model=PrescriptionOut, responses=errors(401, 403, 404, 413, 422))  # fmt: skip
+def set_prescription(
+    patient_id: uuid.UUID, body: PrescriptionIn, principal: WritePatients, session: DbSession
+) -> PrescriptionOut:
+    """Set the patient's prescription; the agent reads it at its next contact."""
+    rx = patients_service.set_prescription(
+        session=session, principal=principal, patient_id=patient_id, data=body
+    )
+    return PrescriptionOut.model_validate(rx)

@@ -1,0 +1,54 @@
+"""Migrations: empty -> head -> base on both backends, and no drift between models and them."""
+
+from __future__ import annotations
+
+import pytest
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from conftest import create_pg_database, drop_pg_database, pg_available
+from sqlalchemy import inspect
+
+from telegait.server.core import migrate
+from telegait.server.core.db import make_engine
+from telegait.server.models import Base
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def empty_url(request, tmp_path):
+    if request.param == "sqlite":
+        yield f"sqlite:///{tmp_path / 'empty.db'}"
+        return
+    if not pg_available():
+        pytest.skip("PostgreSQL is not reachable")
+    url = create_pg_database()
+    yield url
+    drop_pg_database(url)
+
+
+def _tables(url: str) -> set[str]:
+    engine = make_engine(url)
+    try:
+        return set(inspect(engine).get_table_names()) - {"alembic_version"}
+    finally:
+        engine.dispose()
+
+
+def test_upgrade_from_empty_to_head_creates_every_table_and_downgrade_removes_them(empty_url):
+    migrate.upgrade(empty_url)
+    assert migrate.current(empty_url) == migrate.head()
+    assert _tables(empty_url) == set(Base.metadata.tables)
+    migrate.downgrade(empty_url, "base")
+    assert migrate.current(empty_url) is None
+    assert _tables(empty_url) == set()
+
+
+def test_models_and_migrations_do_not_drift(empty_url):
+    migrate.upgrade(empty_url)
+    engine = make_engine(empty_url)
+    try:
+        with engine.connect() as connection:
+            context = MigrationContext.configure(connection, opts={"compare_type": True})
+            diff = compare_metadata(context, Base.metadata)
+    finally:
+        engine.dispose()
+    assert diff == [], f"models and migrations differ; add a migration: {diff}"
