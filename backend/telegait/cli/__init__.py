@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import sys
 from collections.abc import Sequence
 
@@ -24,6 +26,20 @@ app = typer.Typer(
 )
 recording_cmds.register(app)
 app.add_typer(simulate_cmds.app, name="simulate")
+
+
+def _register_server_commands(app: typer.Typer) -> None:
+    """Add ``serve``, ``worker``, ``db`` ... when the ``server`` extra is installed.
+
+    The core never imports the server (the capture agent ships the core alone), so the
+    server's commands are found at run time instead.
+    """
+    if importlib.util.find_spec("fastapi") is None:
+        return
+    importlib.import_module("telegait.server.cli").register(app)
+
+
+_register_server_commands(app)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
