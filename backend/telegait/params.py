@@ -160,6 +160,28 @@ class LocateParams(_Frozen):
         source="not in the paper: 25 mm spheres sitting on the skin (the simulator's "
         "default marker); 7 for 14 mm markers",
     )
+    depth_scale: float = _param(
+        1.0,
+        symbol="-",
+        unit="-",
+        algorithm="3",
+        gt=0.5,
+        lt=2.0,
+        meaning="Systematic depth error of the sensor, depth = scale * z + bias: the recovered "
+        "depth is corrected to z = (depth - bias) / scale before mapping to camera space",
+        source="not in the paper: a depth calibration's result (Kinect v2 has cm-level "
+        "systematic error, kinect-v2-facts §5); 1 = uncorrected",
+    )
+    depth_bias_mm: float = _param(
+        0.0,
+        symbol="-",
+        unit="mm",
+        algorithm="3",
+        ge=-200,
+        le=200,
+        meaning="Systematic depth offset of the sensor (see depth_scale)",
+        source="not in the paper: a depth calibration's result; 0 = uncorrected",
+    )
 
 
 class CleaningParams(_Frozen):
@@ -213,6 +235,17 @@ class CleaningParams(_Frozen):
         meaning="Kalman measurement noise of a track's centroid (standard deviation)",
         source="not in the paper: heuristic",
     )
+    min_area_fraction: float = _param(
+        0.7,
+        symbol="-",
+        unit="fraction",
+        algorithm="III-A",
+        ge=0,
+        le=1,
+        meaning="A track's measurement with fewer bright pixels than this fraction of its "
+        "first one is the object partly hidden by the subject: its biased centroid is not used",
+        source="not in the paper: heuristic (simulated sessions, bench/bench_mocap.py)",
+    )
     max_missed_frames: int = _param(
         90,
         symbol="-",
@@ -237,6 +270,173 @@ class CalibrationParams(_Frozen):
         le=8,
         meaning="Number of floor calibration markers",
         source="Table I: application specific (4 in the paper, Fig. 3)",
+    )
+    marker_radius_mm: float = _param(
+        12.5,
+        symbol="-",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        le=50,
+        meaning="Radius of the floor calibration markers (their centres sit this far above "
+        "the floor)",
+        source="not in the paper: 25 mm spheres, the simulator's default",
+    )
+    rectangle_along_mm: float = _param(
+        3000.0,
+        symbol="-",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        meaning="Known spacing of the floor markers along the walking line (long side)",
+        source="not in the paper (Fig. 3 shows the rectangle): our protocol, docs/calibration.md",
+    )
+    rectangle_across_mm: float = _param(
+        500.0,
+        symbol="-",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        meaning="Known spacing of the floor markers across the walking line (short side)",
+        source="not in the paper (Fig. 3 shows the rectangle): our protocol, docs/calibration.md",
+    )
+    walking_line_length_mm: float = _param(
+        4000.0,
+        symbol="L",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        meaning="Requested walking line length, centred on the markers; shortened to the "
+        "part of the line inside the image",
+        source="Sec. IV-A: 'an approximate 4m walking line' at 2.5-3 m and 0.8 m height",
+    )
+    motion_diff_ir: float = _param(
+        200.0,
+        symbol="-",
+        unit="IR counts",
+        algorithm="4",
+        gt=0,
+        meaning="Frame subtraction: a pixel moved if its IR changed by more than this "
+        "between consecutive frames (steps 3-5)",
+        source="not in the paper: above the sensor noise of a still room (docs/calibration.md)",
+    )
+    motion_min_pixels: int = _param(
+        30,
+        symbol="-",
+        unit="pixels",
+        algorithm="4",
+        ge=1,
+        meaning="A frame shows significant motion if more pixels than this moved",
+        source="not in the paper: a still room has ~10 px of noise above motion_diff_ir",
+    )
+    stillness_frames: int = _param(
+        3,
+        symbol="-",
+        unit="frames",
+        algorithm="4",
+        ge=1,
+        meaning="Consecutive frames without significant motion before the scene is still",
+        source="not in the paper: 0.1 s at 30 fps",
+    )
+    marker_rise_ir: float = _param(
+        4096.0,
+        symbol="-",
+        unit="IR counts",
+        algorithm="4",
+        gt=0,
+        meaning="Subtraction from the still background: a new marker's pixels rose by more "
+        "than this (step 6); a marker whose pixels fell by more was removed",
+        source="not in the paper: retro-reflectors saturate (65535), a room is below ~1e4",
+    )
+    edge_histogram_bin_octaves: float = _param(
+        1.0,
+        symbol="-",
+        unit="octaves (log2 IR)",
+        algorithm="4",
+        gt=0,
+        le=4,
+        meaning="Bin width of the histogram of a marker blob's unsaturated edge pixels, "
+        "on a log2 scale (step 9); w is the lower edge of the fullest bin",
+        source="not in the paper: IR falls with distance squared, so bins are octaves; "
+        "saturated pixels (65535) carry no edge level and are left out",
+    )
+    floor_window_px: float = _param(
+        12.0,
+        symbol="-",
+        unit="px",
+        algorithm="4",
+        gt=0,
+        meaning="Floor pixels within this distance of a marker's centroid are fitted with a "
+        "local plane that gives the marker's 3D position",
+        source="not in the paper: our floor-marker location (docs/calibration.md)",
+    )
+    floor_hole_margin_px: float = _param(
+        3.0,
+        symbol="-",
+        unit="px",
+        algorithm="4",
+        ge=0,
+        meaning="Pixels within the marker's region radius plus this are left out of the "
+        "local floor fit (the marker's depth hole and its rim)",
+        source="not in the paper: covers the hole growth around saturated pixels",
+    )
+    spacing_tolerance_mm: float = _param(
+        100.0,
+        symbol="-",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        meaning="Largest difference between a measured side or diagonal of the marker "
+        "rectangle and the known one before the markers must be replaced",
+        source="not in the paper: above Kinect v2's uncalibrated error (a few cm)",
+    )
+    max_diagonal_gap_mm: float = _param(
+        50.0,
+        symbol="-",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        meaning="Diagonal check (step 10): largest 3D distance between the two diagonals",
+        source="not in the paper: a rectangle's diagonals meet (gap 0); depth noise",
+    )
+    pan_tolerance_deg: float = _param(
+        3.0,
+        symbol="-",
+        unit="deg",
+        algorithm="4",
+        gt=0,
+        meaning="Plane status: largest angle between the long side and the camera's x axis "
+        "(in the floor plane) before Pan Left/Right",
+        source="not in the paper: the sagittal view needs the line square to the camera",
+    )
+    tilt_tolerance_deg: float = _param(
+        5.0,
+        symbol="-",
+        unit="deg",
+        algorithm="4",
+        gt=0,
+        meaning="Plane status: largest camera pitch (optical axis to the floor plane) before "
+        "Tilt Up/Down",
+        source="Sec. IV-A: the camera plane perpendicular to the floor; a 5 deg margin",
+    )
+    centre_tolerance_mm: float = _param(
+        150.0,
+        symbol="-",
+        unit="mm",
+        algorithm="4",
+        gt=0,
+        meaning="Plane status: largest sideways offset of the rectangle's centre from the "
+        "optical axis before Move Left/Right",
+        source="not in the paper: a tenth of the half field of view at 3 m",
+    )
+    status_hold_frames: int = _param(
+        3,
+        symbol="-",
+        unit="frames",
+        algorithm="4",
+        ge=1,
+        meaning="Plane status: a new status is reported once it held for this many frames",
+        source="not in the paper: no flicker in the guidance",
     )
 
 
@@ -321,14 +521,15 @@ class GaitParams(_Frozen):
         source="Sec. IV-C: 30 fps to 100 fps",
     )
     event_method: str = _param(
-        "alg6_contact",
+        "alg6_foot",
         symbol="-",
         unit="-",
         algorithm="6",
-        pattern="^(alg6|alg6_contact)$",
+        pattern="^(alg6|alg6_contact|alg6_foot)$",
         meaning="Event timing: 'alg6' = crossing of the inflection level, 'alg6_contact' = "
-        "Alg. 6 plateaus with floor-contact extrapolation",
-        source="docs/gait.md: the more accurate of the two in our tests",
+        "Alg. 6 plateaus of the markers with floor-contact extrapolation, 'alg6_foot' = Alg. 6 "
+        "on the heights of the foot's heel and forefoot rocker points (rigid foot model)",
+        source="docs/gait.md: the most accurate of the three on simulated walks",
     )
     contact_band_mm: float = _param(
         30.0,

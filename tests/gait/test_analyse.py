@@ -16,8 +16,15 @@ def _report(seed=0, **kw):
 
 
 def test_walker_session_gives_true_spatiotemporal_values_and_angles():
-    rep, _, truth = _report(duration_s=10.0)
+    rep, tr, truth = _report(duration_s=10.0)
     assert rep.status == "ok", rep.reasons
+    pp = PipelineParams()
+    contact = analyse_trajectories(
+        tr,
+        params=pp.model_copy(
+            update={"gait": pp.gait.model_copy(update={"event_method": "alg6_contact"})}
+        ),
+    )
     assert rep.pipeline_version == PIPELINE_VERSION and rep.params == PipelineParams()
     assert len(rep.passes) == 1
     assert abs(np.dot(rep.passes[0].direction, truth.e_fwd)) > 0.999
@@ -27,9 +34,12 @@ def test_walker_session_gives_true_spatiotemporal_values_and_angles():
         assert side.n_strides_used >= 4
         assert abs(st["step_length_mm"].mean / truth.step_length_mm - 1) < 0.01
         assert abs(st["stride_length_mm"].mean / truth.stride_length_mm - 1) < 0.01
-        # below the bench goal of 1 % (docs/gait.md, "Known shortfalls")
-        assert abs(st["stance_s"].mean / (STANCE * 1.1) - 1) < 0.06
-        assert abs(st["swing_s"].mean / ((1 - STANCE) * 1.1) - 1) < 0.06
+        # below the bench goal of 1 % (docs/gait.md, "Known shortfalls"); the walker's
+        # markers are its rocker points, so the marker-curve method is checked here and the
+        # rigid-foot default on the simulator (test_simulator.py)
+        st_c = contact.sides[s].statistics
+        assert abs(st_c["stance_s"].mean / (STANCE * 1.1) - 1) < 0.06
+        assert abs(st_c["swing_s"].mean / ((1 - STANCE) * 1.1) - 1) < 0.06
         assert abs(st["stride_time_s"].mean - 1.1) < 0.011  # 1 %
         curve = np.array(side.curves["knee_flexion"].mean_deg)
         assert curve.shape == (51,)

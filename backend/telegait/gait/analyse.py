@@ -13,7 +13,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from telegait.gait.cycles import CYCLE_PCT, normalise_cycle, range_of_motion_deg
-from telegait.gait.events import FootEvents, detect_events
+from telegait.gait.events import (
+    FootEvents,
+    contact_point_heights_mm,
+    detect_events,
+    fit_foot_model,
+)
 from telegait.gait.gaps import fill_gaps
 from telegait.gait.kinematics import ANGLES, sagittal_angles_deg, segment_angles_rad
 from telegait.gait.passes import WalkingPass, Walkway, find_passes, outside_walkway_fraction
@@ -212,17 +217,7 @@ def analyse_trajectories(
             pass_reports,
         )
 
-    events = {
-        s: detect_events(
-            tr.t_s,
-            tr.height_mm(f"{s}_HEEL"),
-            tr.height_mm(f"{s}_TOE"),
-            params.events,
-            method=gp.event_method,
-            contact_band_mm=gp.contact_band_mm,
-        )
-        for s in SIDES
-    }
+    events = _foot_events(tr, params)
     has_angles = all(tr.has(f"{s}_{m}") for s in SIDES for m in SEGMENT_MARKERS)
     results: list[StrideResult] = []
     curves: dict[str, dict[str, list[NDArray[np.float64]]]] = {
@@ -247,6 +242,36 @@ def analyse_trajectories(
             for n, st in enumerate(strides):
                 results.append(_judge(tr, st, p, n, len(strides), gp, angles, curves))
     return _summarise(params, subject, gaps, pass_reports, results, curves, has_angles)
+
+
+def _foot_events(tr: MarkerTrajectories, params: PipelineParams) -> dict[str, FootEvents]:
+    """Events of both feet with ``params.gait.event_method`` (docs/gait.md, step 4)."""
+    gp = params.gait
+    heights = {s: (tr.height_mm(f"{s}_HEEL"), tr.height_mm(f"{s}_TOE")) for s in SIDES}
+    if gp.event_method == "alg6_foot":
+        feet = {s: (tr.marker(f"{s}_HEEL"), tr.marker(f"{s}_TOE")) for s in SIDES}
+        model = fit_foot_model(
+            tr.t_s,
+            list(feet.values()),
+            tr.floor_normal,
+            tr.floor_offset_mm,
+            params.events,
+            contact_band_mm=gp.contact_band_mm,
+        )
+        heights = {
+            s: contact_point_heights_mm(*feet[s], tr.floor_normal, tr.floor_offset_mm, model)
+            for s in SIDES
+        }
+    return {
+        s: detect_events(
+            tr.t_s,
+            *heights[s],
+            params.events,
+            method=gp.event_method,
+            contact_band_mm=gp.contact_band_mm,
+        )
+        for s in SIDES
+    }
 
 
 def _contacts(tr: MarkerTrajectories, ev: FootEvents, p: WalkingPass, side: str) -> list[Contact]:

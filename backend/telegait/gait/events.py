@@ -47,6 +47,7 @@ from scipy.optimize import nnls
 from telegait.params import EventParams
 
 _WINDOW_S = 0.25
+METHODS = ("alg6", "alg6_contact", "alg6_foot")
 
 
 @dataclass(frozen=True)
@@ -247,33 +248,38 @@ def foot_frame(
 
 
 def _fit_still_point(
-    heel_xyz_mm: NDArray[np.float64],
-    e1: NDArray[np.float64],
-    e2: NDArray[np.float64],
-    windows: list[NDArray[np.int64]],
+    feet: list[list[NDArray[np.float64]]],
+    windows: list[tuple[int, NDArray[np.int64]]],
 ) -> tuple[float, float] | None:
     """Foot-frame point (a, b) whose world position is the most constant inside each window.
 
+    ``feet`` holds (heel_xyz_mm, e1, e2) per foot, ``windows`` (foot index, sample indices).
     Least squares of ``heel_k + a e1_k + b e2_k - c_j`` over the samples k of window j, with one
     free position ``c_j`` per window (eliminated by centring each window).
     """
-    rows_a, rows_b, rhs = [], [], []
-    for w in windows:
+    rows = []
+    for i, w in windows:
+        heel_xyz_mm, e1, e2 = feet[i]
         ok = w[np.all(np.isfinite(heel_xyz_mm[w]), axis=1) & np.all(np.isfinite(e1[w]), axis=1)]
         if ok.size < 3:
             continue
         h, u, v = heel_xyz_mm[ok], e1[ok], e2[ok]
-        rows_a.append(u - u.mean(0))
-        rows_b.append(v - v.mean(0))
-        rhs.append(-(h - h.mean(0)))
-    if not rows_a:
-        return None
-    design = np.stack([np.concatenate(rows_a).ravel(), np.concatenate(rows_b).ravel()], axis=1)
-    y = np.concatenate(rhs).ravel()
-    if np.linalg.matrix_rank(design) < 2:
-        return None
-    (a, b), *_ = np.linalg.lstsq(design, y, rcond=None)
-    return float(a), float(b)
+        design = np.stack([(u - u.mean(0)).ravel(), (v - v.mean(0)).ravel()], axis=1)
+        rows.append((design, -(h - h.mean(0)).ravel()))
+    point = None
+    for _ in range(2):
+        if not rows:
+            return None
+        design = np.concatenate([d for d, _ in rows])
+        y = np.concatenate([r for _, r in rows])
+        if np.linalg.matrix_rank(design) < 2:
+            return None
+        point, *_ = np.linalg.lstsq(design, y, rcond=None)
+        # Windows the rigid rotation does not explain (a contact window that caught swing
+        # samples, a foot that slid) are dropped once and the point refitted.
+        rms = np.array([np.sqrt(np.mean((d @ point - r) ** 2)) for d, r in rows])
+        rows = [row for row, e in zip(rows, rms, strict=True) if e <= 2.0 * np.median(rms)]
+    return float(point[0]), float(point[1])
 
 
 def _point_height_mm(
@@ -289,33 +295,43 @@ def _window(t_s: NDArray[np.float64], lo_s: float, hi_s: float) -> NDArray[np.in
     return np.flatnonzero((t_s >= lo_s) & (t_s <= hi_s))
 
 
-def contact_point_heights_mm(
+def _foot_axes(
+    heel: NDArray[np.float64], toe: NDArray[np.float64], n: NDArray[np.float64], offset: float
+) -> tuple[NDArray[np.float64], ...]:
+    with np.errstate(invalid="ignore"):
+        e1, e2 = foot_frame(heel, toe, n)
+    return e1, e2, heel @ n + offset, e1 @ n, e2 @ n
+
+
+def fit_foot_model(
     t_s: NDArray[np.float64],
-    heel_xyz_mm: NDArray[np.float64],
-    toe_xyz_mm: NDArray[np.float64],
+    feet: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     floor_normal: NDArray[np.float64],
     floor_offset_mm: float,
     params: EventParams,
     *,
     contact_band_mm: float,
     n_iterations: int = 3,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], FootModel]:
-    """Heights of the heel and forefoot rocker points of one foot, mm, shape (K,) each.
+) -> FootModel:
+    """The heel and forefoot rocker points of the feet, shared by all ``feet`` (same markers).
 
     The heel rocker point is the foot-frame point that stays still from heel strike to foot
-    flat, the forefoot rocker point the one that stays still from heel rise to toe off. The
-    windows start from Alg. 6 on the markers (heel strike at a heel-marker plateau's start,
-    heel rise at its end) and are re-centred on the events of the fitted points
-    (``n_iterations`` times): heel windows [HS + 20 ms, HS + 250 ms] inside the heel plateau,
-    forefoot windows [heel rise, TO - 20 ms] (at first [heel rise, heel rise + 100 ms]).
-    Where a point cannot be fitted (too few rotating samples) the marker itself is used.
+    flat, the forefoot rocker point the one that stays still from heel rise to toe off
+    (least squares over all those samples, one free position per contact). The windows start
+    from Alg. 6 on the heel marker (heel strike at a plateau's start, heel rise at its end) and
+    are re-centred on the events of the fitted points ``n_iterations`` times: heel windows
+    [HS + 20 ms, min(HS + 250 ms, heel rise)], forefoot windows [heel rise, TO - 20 ms] (at
+    first [heel rise, heel rise + 80 ms]). Both feet share the points, so a foot that barely
+    rotates (a flat-footed landing) borrows them from the other. Where a point cannot be
+    fitted (no rotating samples), the marker itself is used.
 
     Parameters
     ----------
     t_s : ndarray of shape (K,)
         Uniform sample times, s.
-    heel_xyz_mm, toe_xyz_mm : ndarray of shape (K, 3)
-        HEEL and TOE marker positions, mm; NaN = missing.
+    feet : list of (heel_xyz_mm, toe_xyz_mm)
+        HEEL and TOE marker positions of each foot, ndarray of shape (K, 3) each, mm, NaN =
+        missing.
     floor_normal : ndarray of shape (3,)
         Unit floor normal, up.
     floor_offset_mm : float
@@ -326,70 +342,111 @@ def contact_point_heights_mm(
 
     Returns
     -------
-    heel_height_mm, toe_height_mm : ndarray of shape (K,)
-    model : FootModel
+    FootModel
 
     Examples
     --------
-    A foot turning about its heel point (0, -30) then about its toe point (200, -30):
+    Without a single locked heel plateau nothing rotates in stance, and the markers themselves
+    are the points (tests/gait/test_events.py fits them on a walking foot):
 
-    >>> t = np.arange(200) / 100.0
-    >>> pitch = np.interp(t, [0, 0.5, 0.7, 1.2, 1.5, 2.0], [0.3, 0.3, 0, 0, -0.5, -0.5])
-    >>> c, s = np.cos(pitch), np.sin(pitch)
-    >>> pivot = np.where(t[:, None] < 1.0, [0.0, 30.0], [200.0, 30.0])
-    >>> a0 = np.where(t < 1.0, 0.0, 200.0)
-    >>> heel = np.stack([-a0 * c + 30 * s, np.zeros_like(t), 30 - a0 * s - 30 * c], 1) + [
-    ...     [*pivot_i[:1], 0, 0] for pivot_i in pivot] * np.array([1, 0, 0])
-    >>> heel[:, 0] += np.where(t < 1.0, 0.0, 200.0)
-    >>> toe = heel + np.stack([250 * c, np.zeros_like(t), 250 * s], 1)
-    >>> hh, th, m = contact_point_heights_mm(
-    ...     t, heel, toe, np.array([0, 0, 1.0]), 0.0, EventParams(), contact_band_mm=30)
-    >>> np.round(m.heel_point_mm).tolist(), np.round(m.toe_point_mm).tolist()
-    ([0.0, -30.0], [200.0, -30.0])
+    >>> t = np.arange(50) / 100.0
+    >>> heel, toe = np.zeros((50, 3)), np.tile([200.0, 0, 0], (50, 1))
+    >>> fit_foot_model(t, [(heel, toe)], np.array([0, 0, 1.0]), 0.0, EventParams(),
+    ...                contact_band_mm=30)  # doctest: +NORMALIZE_WHITESPACE
+    FootModel(heel_point_mm=(0.0, 0.0), toe_point_mm=(200.0, 0.0), n_heel_samples=0,
+              n_toe_samples=0)
     """
     t_s = np.asarray(t_s, dtype=np.float64)
+    n = np.asarray(floor_normal, dtype=np.float64)
+    data = []
+    for heel_xyz, toe_xyz in feet:
+        heel = np.asarray(heel_xyz, dtype=np.float64)
+        toe = np.asarray(toe_xyz, dtype=np.float64)
+        if heel.shape != (t_s.size, 3) or toe.shape != (t_s.size, 3):
+            raise ValueError(
+                f"feet must hold (heel_xyz_mm, toe_xyz_mm) of shape ({t_s.size}, 3), "
+                f"got {heel.shape} and {toe.shape}"
+            )
+        e1, e2, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm)
+        ps = [p for p in find_plateaus(heel_h, params) if p.start_locked and p.stop_locked]
+        hs = [float(t_s[p.start]) for p in ps]
+        rise = [float(t_s[p.stop - 1]) for p in ps]
+        data.append([heel, e1, e2, heel_h, e1_h, e2_h, hs, rise, [r + 0.08 for r in rise]])
+    marker_len = [np.nanmedian(np.linalg.norm(f[1] - f[0], axis=1)) for f in feet]
+    heel_marker = (0.0, 0.0)
+    toe_marker = (float(np.nanmedian(marker_len)) if marker_len else 0.0, 0.0)
+    heel_pt, toe_pt, n_heel, n_toe = heel_marker, toe_marker, 0, 0
+    kw = dict(method="alg6_foot", contact_band_mm=contact_band_mm)
+    for _ in range(n_iterations):
+        heel_w: list[tuple[int, NDArray[np.int64]]] = []
+        toe_w: list[tuple[int, NDArray[np.int64]]] = []
+        for i, (_, _, _, _, _, _, hs, rise, to) in enumerate(data):
+            heel_w += [
+                (i, _window(t_s, h + 0.02, min(h + 0.25, r))) for h, r in zip(hs, rise, strict=True)
+            ]
+            toe_w += [(i, _window(t_s, r, o - 0.02)) for r, o in zip(rise, to, strict=True)]
+        fit_h = _fit_still_point([d[:3] for d in data], heel_w)
+        fit_t = _fit_still_point([d[:3] for d in data], toe_w)
+        heel_pt = fit_h if fit_h is not None else heel_marker
+        toe_pt = fit_t if fit_t is not None else toe_marker
+        n_heel = sum(w.size for _, w in heel_w) if fit_h is not None else 0
+        n_toe = sum(w.size for _, w in toe_w) if fit_t is not None else 0
+        for d in data:
+            _, _, _, heel_h, e1_h, e2_h, hs, rise, to = d
+            ev = detect_events(
+                t_s,
+                _point_height_mm(heel_h, e1_h, e2_h, heel_pt),
+                _point_height_mm(heel_h, e1_h, e2_h, toe_pt),
+                params,
+                **kw,
+            )
+            d[6] = [_nearest(ev.heel_strike_s, h, 0.15) for h in hs]
+            d[8] = [_next_after(ev.toe_off_s, r, o) for r, o in zip(rise, to, strict=True)]
+    return FootModel(heel_pt, toe_pt, n_heel, n_toe)
+
+
+def contact_point_heights_mm(
+    heel_xyz_mm: NDArray[np.float64],
+    toe_xyz_mm: NDArray[np.float64],
+    floor_normal: NDArray[np.float64],
+    floor_offset_mm: float,
+    model: FootModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Heights of the heel and forefoot rocker points of ``model`` above the floor, mm.
+
+    Parameters
+    ----------
+    heel_xyz_mm, toe_xyz_mm : ndarray of shape (K, 3)
+        HEEL and TOE marker positions, mm; NaN = missing.
+    floor_normal : ndarray of shape (3,)
+    floor_offset_mm : float
+    model : FootModel
+
+    Returns
+    -------
+    heel_height_mm, toe_height_mm : ndarray of shape (K,)
+        NaN where either marker is missing.
+
+    Examples
+    --------
+    >>> m = FootModel((50.0, 0.0), (250.0, -10.0), 0, 0)
+    >>> hh, th = contact_point_heights_mm(np.array([[0, 0, 40.0]]), np.array([[200, 0, 40.0]]),
+    ...                                   np.array([0, 0, 1.0]), 0.0, m)
+    >>> hh.tolist(), th.tolist()
+    ([40.0], [30.0])
+    """
     heel = np.asarray(heel_xyz_mm, dtype=np.float64)
     toe = np.asarray(toe_xyz_mm, dtype=np.float64)
-    if heel.shape != (t_s.size, 3) or toe.shape != (t_s.size, 3):
+    if heel.ndim != 2 or heel.shape[1] != 3 or toe.shape != heel.shape:
         raise ValueError(
-            f"heel_xyz_mm and toe_xyz_mm must have shape ({t_s.size}, 3), "
+            f"heel_xyz_mm and toe_xyz_mm must have the same shape (K, 3), "
             f"got {heel.shape} and {toe.shape}"
         )
     n = np.asarray(floor_normal, dtype=np.float64)
-    with np.errstate(invalid="ignore"):
-        e1, e2 = foot_frame(heel, toe, n)
-    heel_h = heel @ n + floor_offset_mm
-    toe_h = toe @ n + floor_offset_mm
-    e1_h, e2_h = e1 @ n, e2 @ n
-    # The markers as points of the foot frame: the fall-back when a fit fails.
-    heel_marker = (0.0, 0.0)
-    toe_marker = (float(np.nanmedian(np.linalg.norm(toe - heel, axis=1))), 0.0)
-    heel_pt, toe_pt = heel_marker, toe_marker
-    kw = dict(method="alg6_contact", contact_band_mm=contact_band_mm)
-    plateaus = [p for p in find_plateaus(heel_h, params) if p.start_locked and p.stop_locked]
-    hs = [t_s[p.start] for p in plateaus]
-    rise = [t_s[p.stop - 1] for p in plateaus]
-    to = [r + 0.1 for r in rise]
-    n_heel = n_toe = 0
-    for _ in range(n_iterations):
-        heel_w = [_window(t_s, h + 0.02, min(h + 0.25, r)) for h, r in zip(hs, rise, strict=True)]
-        toe_w = [_window(t_s, r, o - 0.02) for r, o in zip(rise, to, strict=True)]
-        fit_h = _fit_still_point(heel, e1, e2, heel_w)
-        fit_t = _fit_still_point(heel, e1, e2, toe_w)
-        heel_pt = fit_h if fit_h is not None else heel_marker
-        toe_pt = fit_t if fit_t is not None else toe_marker
-        n_heel = sum(w.size for w in heel_w) if fit_h is not None else 0
-        n_toe = sum(w.size for w in toe_w) if fit_t is not None else 0
-        hp = _point_height_mm(heel_h, e1_h, e2_h, heel_pt)
-        tp = _point_height_mm(heel_h, e1_h, e2_h, toe_pt)
-        ev = detect_events(t_s, hp, tp, params, **kw)
-        hs = [_nearest(ev.heel_strike_s, h, 0.15) for h in hs]
-        to = [_next_after(ev.toe_off_s, r, o) for r, o in zip(rise, to, strict=True)]
-    model = FootModel(heel_pt, toe_pt, n_heel, n_toe)
+    _, _, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm)
     return (
-        _point_height_mm(heel_h, e1_h, e2_h, heel_pt),
-        _point_height_mm(heel_h, e1_h, e2_h, toe_pt),
-        model,
+        _point_height_mm(heel_h, e1_h, e2_h, model.heel_point_mm),
+        _point_height_mm(heel_h, e1_h, e2_h, model.toe_point_mm),
     )
 
 
@@ -458,6 +515,39 @@ def _contact_s(
     return best_t0
 
 
+def _kink_s(
+    t_s: NDArray[np.float64], h: NDArray[np.float64], plateau: Plateau, side: str, band_mm: float
+) -> float | None:
+    """Floor contact (``side="start"``) or lift-off (``"stop"``) of a point that is still in stance.
+
+    The stance level ``L`` is the median over the 150 ms of the plateau next to the boundary; the
+    height is modelled as ``L`` inside the contact and ``L + c s + a s**2`` outside it (``s`` the
+    time from the breakpoint, ``a, c >= 0``), fitted to the samples within ``_WINDOW_S`` of the
+    boundary and at most ``band_mm`` above ``L``. The breakpoint minimising the squared residual
+    (1 ms grid, within 100 ms of the boundary) is the event.
+    """
+    tb = t_s[plateau.start] if side == "start" else t_s[plateau.stop - 1]
+    near = (t_s >= tb) & (t_s <= tb + 0.15) if side == "start" else (t_s <= tb) & (t_s >= tb - 0.15)
+    near &= np.isfinite(h)
+    if np.count_nonzero(near) < 3:
+        return None
+    level = float(np.median(h[near]))
+    sel = np.isfinite(h) & (np.abs(t_s - tb) <= _WINDOW_S) & (h - level <= band_mm)
+    idx = np.flatnonzero(sel)
+    if idx.size < 6:
+        return None
+    tt, hh = t_s[idx], h[idx] - level
+    best, best_t0 = np.inf, None
+    for t0 in np.arange(tb - 0.1, tb + 0.1, 0.001):
+        s_out = np.maximum(t0 - tt, 0.0) if side == "start" else np.maximum(tt - t0, 0.0)
+        if np.count_nonzero(s_out > 0) < 2:
+            continue
+        _, rnorm = nnls(np.stack([s_out, s_out**2], axis=1), hh)
+        if rnorm < best:
+            best, best_t0 = rnorm, float(t0)
+    return best_t0
+
+
 def plateau_event_s(
     t_s: NDArray[np.float64],
     height_mm: NDArray[np.float64],
@@ -470,16 +560,19 @@ def plateau_event_s(
 ) -> float:
     """Sub-frame time of a plateau boundary (``side`` = "start" or "stop"), s.
 
-    ``method`` is ``"alg6"`` (crossing of the boundary's quantisation level) or
-    ``"alg6_contact"`` (breakpoint regression, falling back to ``"alg6"`` when fewer than six
-    samples lie in the fitting window).
+    ``method`` is ``"alg6"`` (crossing of the boundary's quantisation level), ``"alg6_contact"``
+    (breakpoint regression with a free stance-side slope) or ``"alg6_foot"`` (breakpoint
+    regression with a flat stance side, for the heights of points that are still in stance:
+    :func:`contact_point_heights_mm`); both regressions fall back to ``"alg6"`` when fewer than
+    six samples lie in the fitting window.
     """
     if side not in ("start", "stop"):
         raise ValueError(f"side must be 'start' or 'stop', got {side!r}")
-    if method not in ("alg6", "alg6_contact"):
-        raise ValueError(f"method must be 'alg6' or 'alg6_contact', got {method!r}")
-    if method == "alg6_contact":
-        t = _contact_s(t_s, height_mm, plateau, side, contact_band_mm)
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method != "alg6":
+        fit = _contact_s if method == "alg6_contact" else _kink_s
+        t = fit(t_s, height_mm, plateau, side, contact_band_mm)
         if t is not None:
             return t
     valid = np.isfinite(height_mm)
@@ -521,7 +614,9 @@ def detect_events(
     heel_height_mm, toe_height_mm : ndarray of shape (K,)
         Heights above the floor, mm.
     params : EventParams
-    method : {"alg6", "alg6_contact"}
+    method : {"alg6", "alg6_contact", "alg6_foot"}
+        ``"alg6_foot"`` expects the heights of the heel and forefoot rocker points
+        (:func:`contact_point_heights_mm`) rather than of the markers.
     contact_band_mm : float
 
     Returns
@@ -539,8 +634,8 @@ def detect_events(
     >>> np.round(ev.heel_strike_s, 1).tolist(), np.round(ev.toe_off_s, 1).tolist()
     ([0.7, 1.7, 2.7], [0.2, 1.2, 2.2])
     """
-    if method not in ("alg6", "alg6_contact"):
-        raise ValueError(f"method must be 'alg6' or 'alg6_contact', got {method!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     t_s = np.asarray(t_s, dtype=np.float64)
     heel = np.asarray(heel_height_mm, dtype=np.float64)
     toe = np.asarray(toe_height_mm, dtype=np.float64)
