@@ -12,7 +12,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from telegait.simulate import SessionConfig, simulate_session
+from telegait.simulate import RealismConfig, SessionConfig, simulate_session
 
 
 def _cpu_model() -> str:
@@ -31,9 +31,14 @@ def main() -> None:
     sim = simulate_session(cfg)
     truth = sim.truth
     t_truth = time.perf_counter() - t0
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     n = sum(1 for _ in sim.frames())
-    t_render = time.perf_counter() - t1
+    t_render, c_render = time.perf_counter() - t1, time.process_time() - c1
+    ideal = simulate_session(cfg.model_copy(update={"realism": RealismConfig.ideal()}))
+    t2 = time.perf_counter()
+    for _ in ideal.frames():
+        pass
+    t_ideal = time.perf_counter() - t2
     duration = n / cfg.fps
     total = t_truth + t_render
     uname = subprocess.run(["uname", "-a"], capture_output=True, text=True).stdout.strip()
@@ -51,6 +56,8 @@ def main() -> None:
         "|---|---|---|",
         f"| plan + truth | {t_truth:.1f} | {1000 * t_truth / n:.1f} |",
         f"| render all frames | {t_render:.1f} | {1000 * t_render / n:.1f} |",
+        f"| (render CPU time) | {c_render:.1f} | {1000 * c_render / n:.1f} |",
+        f"| baseline, same run: ideal render | {t_ideal:.1f} | {1000 * t_ideal / n:.1f} |",
         f"| total | {total:.1f} | {1000 * total / n:.1f} |",
         "",
         f"Target: a 20 s session in under 60 s -> scaled to 20 s: {total * 20 / duration:.1f} s"

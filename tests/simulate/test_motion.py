@@ -1,7 +1,10 @@
 """Kinematic truth: feet meet the floor exactly at the events, no sliding, angles."""
 
+import itertools
+
 import numpy as np
 import pytest
+from telegait.simulate import SessionConfig, simulate_session
 from telegait.simulate.angles import sagittal_angles
 
 
@@ -108,3 +111,49 @@ def test_speed_and_cadence_equal_the_configured_values(hemi_session):
     cfg = hemi_session.config.walking
     assert tr.cadence_steps_min == pytest.approx(cfg.cadence_steps_min, rel=1e-9)
     assert tr.speed_m_s == pytest.approx(cfg.speed_m_s, rel=1e-9)
+
+
+def _steady_strides(sim, side):
+    steps = [s for p in sim.motion.passes for s in p.steps if s.side == side]
+    return [(a, b) for a, b in itertools.pairwise(steps) if a.steady and b.steady]
+
+
+def test_ankle_stays_near_neutral_in_swing_and_knee_hip_in_range():
+    sim = simulate_session(SessionConfig(seed=3, n_passes=2, static_s=1.0))
+    tr = sim.truth
+    t = tr.angles_t_s
+    checked = 0
+    for side in "RL":
+        ankle = tr.angles_deg[f"{side}_ankle_dorsiflexion"]
+        knee = tr.angles_deg[f"{side}_knee_flexion"]
+        hip = tr.angles_deg[f"{side}_hip_flexion"]
+        for a, b in _steady_strides(sim, side):
+            swing = (t > b.t_to + 0.15) & (t < b.t_hs)
+            assert -10 < ankle[swing].min() and ankle[swing].max() < 15
+            stride = (t >= a.t_hs) & (t < b.t_hs)
+            assert 55 < knee[stride].max() < 70 and knee[stride].min() < 15
+            assert hip[stride].min() < 0 and 20 < hip[stride].max() < 40
+            checked += 1
+    assert checked >= 1
+
+
+@pytest.mark.xfail(strict=True, reason="stance dorsiflexion peaks near 26 deg (lab ~10-19)")
+def test_stance_dorsiflexion_peak_is_human_like(short_session):
+    tr = short_session.truth
+    t = tr.angles_t_s
+    for side in "RL":
+        ankle = tr.angles_deg[f"{side}_ankle_dorsiflexion"]
+        for t_hs, _, _, stance_s, _ in tr.strides[side]:
+            stance = (t >= t_hs) & (t <= t_hs + stance_s)
+            assert 5 < ankle[stance].max() < 15
+
+
+@pytest.mark.xfail(strict=True, reason="push-off plantarflexion only ~ +5 deg (lab -10..-15)")
+def test_push_off_plantarflexion_is_human_like(short_session):
+    tr = short_session.truth
+    t = tr.angles_t_s
+    for side in "RL":
+        ankle = tr.angles_deg[f"{side}_ankle_dorsiflexion"]
+        for t_to in tr.toe_off_s[side]:
+            push_off = (t >= t_to - 0.1) & (t <= t_to + 0.15)
+            assert -25 < ankle[push_off].min() < -10

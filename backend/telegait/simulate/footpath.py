@@ -24,6 +24,13 @@ from numpy.typing import NDArray
 _BUMP_PEAK = 0.5281529
 # Extra half-height margin (as sin of a pitch) keeping the smooth |sin(pitch)| bound.
 _SOFT_ABS = math.sin(math.radians(12.0))
+# Heel rise pitch ~ s**power (s: 0 at heel rise, 1 at toe off): slow at first, fast at
+# push-off, as the foot pitch of the lab trials (shared/data/real-gait, ktk_walk_cgm21).
+HEEL_RISE_POWER = 2.0
+# Swing pitch passes through neutral (0) at this fraction of the swing, rising at this
+# multiple of (heel-strike pitch - toe-off pitch) per swing; both read off the lab trials.
+SWING_NEUTRAL_AT = 0.72
+SWING_NEUTRAL_RATE = 0.9
 
 
 def smoothstep(s: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -42,6 +49,23 @@ def _hermite(
         + (-2 * s3 + 3 * s2) * p1
         + (s3 - s2) * m1
     )
+
+
+def swing_pitch(
+    s: NDArray[np.float64], p0: float, p1: float, m0: float, m1: float
+) -> NDArray[np.float64]:
+    """Foot pitch over the swing (s from 0 at toe off to 1 at heel strike), rad.
+
+    Two cubic Hermite pieces through neutral at ``SWING_NEUTRAL_AT``: the foot keeps
+    plantarflexing briefly after toe off (rate ``m0``, per unit s), comes up to neutral
+    by late swing and reaches ``p1`` with the heel rocker's rate ``m1``, so the ankle
+    stays near neutral in swing as in the lab trials.
+    """
+    sv = SWING_NEUTRAL_AT
+    mv = SWING_NEUTRAL_RATE * (p1 - p0)
+    first = _hermite(s / sv, p0, 0.0, m0 * sv, mv * sv)
+    second = _hermite((s - sv) / (1 - sv), 0.0, p1, mv * (1 - sv), m1 * (1 - sv))
+    return np.where(s < sv, first, second)
 
 
 @dataclass(frozen=True)
@@ -78,7 +102,7 @@ class Stance:
         if self.t_to is not None:
             s = np.clip((t - self.t_rise) / (self.t_to - self.t_rise), 0.0, 1.0)
             rise = t > self.t_rise
-            pitch = np.where(rise, -self.to_pitch * s * s, pitch)
+            pitch = np.where(rise, -self.to_pitch * s**HEEL_RISE_POWER, pitch)
         a = np.full_like(t, self.a_mm)
         h = np.full_like(t, g.r_mm)
         # During heel rise the toe centre stays put and the heel lifts around it.
@@ -90,7 +114,7 @@ class Stance:
 
     def pitch_rate_at_toe_off(self) -> float:
         assert self.t_to is not None
-        return -2 * self.to_pitch / (self.t_to - self.t_rise)
+        return -HEEL_RISE_POWER * self.to_pitch / (self.t_to - self.t_rise)
 
     def pitch_rate_at_heel_strike(self) -> float:
         assert self.t_hs is not None
@@ -130,7 +154,7 @@ class Swing:
         s = np.clip((t - self.t0) / dur, 0.0, 1.0)
         half = g.axis_mm / 2
         b0, b1 = self.pitch0, self.pitch1
-        pitch = _hermite(s, b0, b1, self.rate0 * dur, self.rate1 * dur)
+        pitch = swing_pitch(s, b0, b1, self.rate0 * dur, self.rate1 * dur)
         m0 = self.toe_a0_mm - half * math.cos(b0)
         m1 = self.heel_a1_mm + half * math.cos(b1)
         v0 = half * math.sin(b0) * self.rate0 * dur

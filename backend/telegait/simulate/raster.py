@@ -166,7 +166,7 @@ def sphere_coverage(
 
     Each sphere gets a square pixel window around its projected centre; each pixel is
     split into ``supersampling``^2 sub-pixels whose rays are tested against the sphere
-    and against every capsule whose image box overlaps the window (a sub-sample counts
+    and against every capsule that can cover part of the sphere (a sub-sample counts
     when the sphere is nearer). Sub-samples well outside the projected disc are skipped.
     """
     n_j = len(instants)
@@ -201,7 +201,7 @@ def sphere_coverage(
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     t_sph = ray_spheres_paired(dirs, centres.reshape(-1, 3)[js], np.tile(radii, n_j)[js])
     hit = np.isfinite(t_sph)
-    occluded = _occluded(camera, instants, dirs, t_sph, hit, js, base, half)
+    occluded = _occluded(instants, dirs, t_sph, hit, js)
     n_cells = n_j * n_s * size * size
     norm = 1.0 / (ss * ss)
     hit_frac = np.bincount(cell, weights=hit * norm, minlength=n_cells)
@@ -216,42 +216,34 @@ def sphere_coverage(
 
 
 def _occluded(
-    camera: CameraModel,
     instants: list[Instant],
     dirs: NDArray[np.float64],
     t_sph: NDArray[np.float64],
     hit: NDArray[np.bool_],
     js: NDArray[np.int64],
-    base: NDArray[np.int64],
-    half: int,
 ) -> NDArray[np.bool_]:
     """Which sub-sample rays (N,) meet a capsule before their sphere.
 
-    Each sphere window (``base`` (J, S, 2) +- ``half`` px) is tested only against the
-    capsules whose image box overlaps it, all (sample, capsule) pairs in one call.
-    ``js`` (N,) is the flat (instant, sphere) index of every sample, sorted.
+    Each sphere is tested only against the capsules that can cover part of it
+    (:func:`_may_occlude`), all (sample, capsule) pairs in one call. ``js`` (N,) is the
+    flat (instant, sphere) index of every sample, sorted.
     """
-    n_j, n_s = base.shape[:2]
+    n_s = instants[0].sphere_r.shape[0]
     occluded = np.zeros(hit.shape[0], dtype=bool)
     hit_idx = np.flatnonzero(hit)
     if hit_idx.shape[0] == 0:
         return occluded
-    starts = np.searchsorted(js[hit_idx], np.arange(n_j * n_s + 1))
+    starts = np.searchsorted(js[hit_idx], np.arange(len(instants) * n_s + 1))
     pair_js: list[NDArray[np.int64]] = []
     pair_a, pair_b, pair_r = [], [], []
     for j, inst in enumerate(instants):
         if inst.capsule_r.shape[0] == 0:
             continue
-        box = capsule_boxes(camera, inst.capsule_a, inst.capsule_b, inst.capsule_r)
-        u, v = base[j, :, 0], base[j, :, 1]
-        overlap = (
-            (v[:, None] + half >= box[None, :, 0] - 1)
-            & (v[:, None] - half <= box[None, :, 1])
-            & (u[:, None] + half >= box[None, :, 2] - 1)
-            & (u[:, None] - half <= box[None, :, 3])
-            & (box[None, :, 0] < box[None, :, 1])
-        )  # (S, K)
-        s_idx, k_idx = np.nonzero(overlap)
+        s_idx, k_idx = np.nonzero(
+            _may_occlude(
+                inst.sphere_c, inst.sphere_r, inst.capsule_a, inst.capsule_b, inst.capsule_r
+            )
+        )
         pair_js.append(j * n_s + s_idx)
         pair_a.append(inst.capsule_a[k_idx])
         pair_b.append(inst.capsule_b[k_idx])
@@ -274,6 +266,43 @@ def _occluded(
     )
     occluded[sample[t_cap < t_sph[sample]]] = True
     return occluded
+
+
+def _may_occlude(
+    centres_mm: NDArray[np.float64],
+    radii_mm: NDArray[np.float64],
+    a_mm: NDArray[np.float64],
+    b_mm: NDArray[np.float64],
+    r_mm: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Conservative test whether capsule k can hide part of sphere s, (S, K) bool.
+
+    A ray from the camera that hits sphere s lies within the angle asin(r_s / |c_s|) of
+    the sphere's centre ray; it can meet capsule k only if the capsule's axis comes
+    within ``r_k + |q| sin(angle)`` of that centre ray, and the capsule hides the
+    sphere only if its nearest point is closer to the camera than the sphere's centre.
+    """
+    dist_c = np.linalg.norm(centres_mm, axis=1)  # (S,)
+    d = centres_mm / dist_c[:, None]
+    sin_cone = np.minimum(radii_mm / dist_c, 1.0) * 1.01 + 1e-6
+    e = b_mm - a_mm  # (K, 3)
+    a_dot = d @ a_mm.T  # (S, K)
+    e_dot = d @ e.T
+    a_perp = a_mm[None] - a_dot[..., None] * d[:, None]  # (S, K, 3)
+    e_perp = e[None] - e_dot[..., None] * d[:, None]
+    ee = np.einsum("skx,skx->sk", e_perp, e_perp)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s_star = np.where(ee > 1e-12, -np.einsum("skx,skx->sk", a_perp, e_perp) / ee, 0.0)
+    s_star = np.clip(s_star, 0.0, 1.0)
+    off_axis = np.linalg.norm(a_perp + s_star[..., None] * e_perp, axis=-1)
+    reach = np.maximum(np.linalg.norm(a_mm, axis=1), np.linalg.norm(b_mm, axis=1))  # (K,)
+    near_ray = off_axis <= r_mm[None] + reach[None] * sin_cone[:, None] + 1.0
+    ee3 = np.einsum("kx,kx->k", e, e)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s0 = np.where(ee3 > 1e-12, -np.einsum("kx,kx->k", a_mm, e) / ee3, 0.0)
+    closest = np.linalg.norm(a_mm + np.clip(s0, 0.0, 1.0)[:, None] * e, axis=1)  # (K,)
+    in_front = closest[None] - r_mm[None] < dist_c[:, None]
+    return near_ray & in_front
 
 
 def interpolate_rays(
