@@ -321,13 +321,14 @@ class CalibrationParams(_Frozen):
         source="not in the paper: above the sensor noise of a still room (docs/calibration.md)",
     )
     motion_min_pixels: int = _param(
-        30,
+        150,
         symbol="-",
         unit="pixels",
         algorithm="4",
         ge=1,
         meaning="A frame shows significant motion if more pixels than this moved",
-        source="not in the paper: a still room has ~10 px of noise above motion_diff_ir",
+        source="not in the paper: a still room has ~10 px of noise above motion_diff_ir and a "
+        "slowly drifting reflector ~50 px; a hand placing a marker moves 300-1700 px (simulator)",
     )
     stillness_frames: int = _param(
         3,
@@ -337,6 +338,18 @@ class CalibrationParams(_Frozen):
         ge=1,
         meaning="Consecutive frames without significant motion before the scene is still",
         source="not in the paper: 0.1 s at 30 fps",
+    )
+    moved_object_gate_px: float = _param(
+        15.0,
+        symbol="-",
+        unit="px",
+        algorithm="4",
+        gt=0,
+        meaning="A blob that rose within this distance of one that fell, where no placed "
+        "marker was, is a reflective object of the room that moved (Sec. III-A), not a new "
+        "floor marker",
+        source="not in the paper: an interferer drifting a few cm between still periods "
+        "moves a few px at 3-4 m",
     )
     marker_rise_ir: float = _param(
         4096.0,
@@ -671,6 +684,16 @@ class LabellingParams(_Frozen):
         gt=0,
         meaning="Standard deviation of a detected marker centre (Alg. 3) in the Kalman filter",
         source="not in the paper: Alg. 3 depth noise at 3 m",
+    )
+    image_sd_mm: float = _param(
+        4.0,
+        symbol="R",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="Standard deviation of a detection's image position (its viewing ray, on the "
+        "vertical plane through the walking line) in the labels' Kalman filters",
+        source="not in the paper: a sub-pixel centroid (0.3-0.5 px, about 8 mm/px at 3 m)",
     )
     max_predict_frames: int = _param(
         6,

@@ -16,7 +16,7 @@ from telegait.mocap.camera import CameraModel, pixel_rays, project_points
 from telegait.mocap.pipeline import empty_scene_state, process_frame
 from telegait.params import PipelineParams
 from telegait.recording.header import Frame
-from telegait.simulate import CalibrationConfig, simulate_calibration
+from telegait.simulate import CalibrationConfig, SceneConfig, simulate_calibration
 
 CAMERA = CameraModel.kinect_v2_default()
 PARAMS = PipelineParams()
@@ -48,12 +48,20 @@ def rectangle_on_floor(along_mm=3000.0, across_mm=500.0, distance_mm=3000.0) -> 
 
 
 def constructed_recording(
-    centres_mm: np.ndarray, *, depth_scale=1.0, depth_bias_mm=0.0, seed=0, moving_frames=3
+    centres_mm: np.ndarray,
+    *,
+    depth_scale=1.0,
+    depth_bias_mm=0.0,
+    seed=0,
+    moving_frames=3,
+    reflector_drift_px_per_frame=None,
 ) -> list[Frame]:
     """Empty floor, then each marker placed (a moving bright patch) and still frames.
 
     Markers are Gaussian spots (sigma 1 px, saturated within 1.2 px), leaving a depth
     hole of 2.5 px; the floor's depth is exact, then ``depth_scale * z + depth_bias_mm``.
+    With ``reflector_drift_px_per_frame``, a saturated reflector on the wall (present from
+    the first frame) drifts sideways by that much per frame.
     """
     rng = np.random.default_rng(seed)
     n, d = floor_plane()
@@ -75,6 +83,10 @@ def constructed_recording(
         if n_placed:
             ir = np.maximum(ir, spots[:n_placed].max(axis=0))
             depth[holes[:n_placed].any(axis=0)] = 0
+        if reflector_drift_px_per_frame is not None:
+            ru = 300.0 + reflector_drift_px_per_frame * k
+            spot = 90000.0 * np.exp(-0.5 * ((u - ru) ** 2 + (v - 60.0) ** 2) / 1.5**2)
+            ir = np.maximum(ir, np.minimum(spot, 65535.0).astype(np.uint16))
         if hand_at is not None:
             col = int(uv[hand_at, 0]) + 10
             ir[100 : 100 + 60, col : col + 30] = 3000 + 1000 * k
@@ -157,6 +169,13 @@ def test_incomplete_recordings_give_a_reason(frames_of, reason):
     assert err.value.reason == reason
 
 
+def test_a_drifting_reflector_of_the_room_is_not_taken_for_a_floor_marker():
+    centres = rectangle_on_floor()
+    frames = constructed_recording(centres, reflector_drift_px_per_frame=0.15)
+    scene = calibrate_scene(frames, CAMERA, PARAMS)
+    assert np.max(matched_error_mm(scene.marker_xyz_mm, centres)) < 2.0
+
+
 def test_five_markers_are_too_many():
     truth = rectangle_on_floor()
     five = np.vstack([truth, truth[:2].mean(axis=0)])
@@ -237,8 +256,11 @@ def test_correction_helpers_and_pipeline_params():
 @pytest.fixture(scope="module")
 def simulated():
     cal = simulate_calibration(
-        CalibrationConfig(seed=5, fps=15.0, empty_s=0.4, placing_s=0.6, still_s=0.5)
-    )
+        CalibrationConfig(
+            seed=5, fps=15.0, empty_s=0.4, placing_s=0.6, still_s=0.5,
+            scene=SceneConfig(interferer=True),
+        )
+    )  # fmt: skip
     frames = list(cal.frames())
     return cal, frames, calibrate_scene(frames, cal.header.camera_model(), PARAMS)
 
@@ -271,9 +293,11 @@ def test_simulated_w_and_r_b_detect_the_markers_in_alg1(simulated):
     camera = cal.header.camera_model()
     four = PARAMS.threshold.model_copy(update={"n_markers": 4})
     params = scene.pipeline_params(PARAMS.model_copy(update={"threshold": four}))
-    # The empty room's bright pixels (hot pixels) are interferers (docs/mocap.md).
+    # The empty room's bright pixels (hot pixels, the reflector on the wall) are interferers
+    # (docs/mocap.md), tracked frame by frame.
     state = empty_scene_state([f.ir for f in frames[:3]], camera, params)
-    markers, _ = process_frame(frames[-1].ir, frames[-1].depth_mm, camera, params, state)
+    for f in frames[3:]:
+        markers, state = process_frame(f.ir, f.depth_mm, camera, params, state)
     assert len(markers) == 4
     assert (
         np.max(

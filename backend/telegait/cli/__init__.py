@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import typer
 
-from telegait.cli import recording_cmds, simulate_cmds
+from telegait.cli import demo_cmd, gait_cmds, recording_cmds, simulate_cmds
 from telegait.cli.common import ExitStatus, fail
 from telegait.mocap.camera import CameraParameterError
 from telegait.recording import RecordingError
@@ -25,6 +25,8 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 recording_cmds.register(app)
+gait_cmds.register(app)
+demo_cmd.register(app)
 app.add_typer(simulate_cmds.app, name="simulate")
 
 

@@ -423,16 +423,32 @@ def _update_markers(
     fell = (background - ir) > cp.marker_rise_ir
     kept = [m for m in markers if not fell[m.pixels].any()]
     changed = len(kept) != len(markers)
+    for m in markers:
+        fell[m.pixels] = False
     markers[:] = kept
+    fell_uv, fell_area = _blobs(fell)
     rose = ((ir - background) > cp.marker_rise_ir).astype(np.uint8)
     n, labels = cv2.connectedComponents(rose, connectivity=8)
     for k in range(1, n):
         pixels = np.nonzero(labels == k)
+        centre = np.array([pixels[1].mean(), pixels[0].mean()])
+        # A blob that rose beside one of similar size that fell is an object of the room
+        # that moved (e.g. a drifting reflector), not a marker placed on the floor.
+        near = np.linalg.norm(fell_uv - centre, axis=1) <= cp.moved_object_gate_px
+        if np.any(near & (fell_area >= 0.5 * len(pixels[0]))):
+            continue
         marker = _new_marker(ir, pixels, labels == k, cp)
         if marker is not None:
             markers.append(marker)
             changed = True
     return changed
+
+
+def _blobs(mask: NDArray[np.bool_]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Centres ``(u, v)`` (K, 2) and pixel counts (K,) of the connected blobs of ``mask``."""
+    n, _, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    uv = np.asarray(centroids[1:n], dtype=np.float64).reshape(-1, 2)
+    return uv, stats[1:n, cv2.CC_STAT_AREA].astype(np.int64)
 
 
 def _new_marker(

@@ -1,0 +1,108 @@
+"""``telegait demo``: the whole pipeline on simulated data, next to the simulator's truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+import typer
+
+from telegait.cli.common import echo, progress
+from telegait.cli.gait_cmds import load_scene
+from telegait.cli.report_text import report_lines
+from telegait.cli.simulate_cmds import truth_path, write_simulation
+from telegait.config import get_settings
+from telegait.gait.pipeline import analyse_session
+from telegait.gait.report import GaitReport
+from telegait.recording import open_recording
+from telegait.simulate import (
+    CalibrationConfig,
+    SceneConfig,
+    SessionConfig,
+    SessionTruth,
+    simulate_calibration,
+    simulate_session,
+)
+
+
+def _side_mean(report: GaitReport, side: str, key: str) -> float | None:
+    stat = report.sides[side].statistics.get(key) if side in report.sides else None
+    return stat.mean if stat is not None else None
+
+
+def truth_lines(truth: SessionTruth, report: GaitReport) -> list[str]:
+    """The simulator's truth beside the report's means, for the parameters both have."""
+    lines = [f"{'':16}{'measured':>12}{'truth':>12}"]
+
+    def row(label: str, measured: float | None, true: float, unit: str) -> None:
+        shown = "—" if measured is None else f"{measured:.2f}"
+        lines.append(f"{label:16}{shown:>12}{true:>12.2f}  {unit}")
+
+    row("speed", report.walking_speed_m_s and report.walking_speed_m_s.mean,
+        truth.speed_m_s, "m/s")  # fmt: skip
+    row("cadence", report.cadence_steps_min and report.cadence_steps_min.mean,
+        truth.cadence_steps_min, "steps/min")  # fmt: skip
+    for side in ("L", "R"):
+        steps = [length for _, s, length, steady in truth.steps if s == side and steady]
+        strides = truth.strides[side]
+        name = "left" if side == "L" else "right"
+        if steps:
+            step_mm = _side_mean(report, side, "step_length_mm")
+            row(f"{name} step", step_mm and step_mm / 10, float(np.mean(steps)) / 10, "cm")
+        if len(strides):
+            stance_s, stride_s = strides[:, 3], strides[:, 1] - strides[:, 0]
+            true_pct = float(np.mean(100 * stance_s / stride_s))
+            row(f"{name} stance", _side_mean(report, side, "stance_pct"), true_pct, "% of stride")
+    return lines
+
+
+def demo(
+    out: Annotated[Path | None, typer.Option(help="Folder for the demo's files.")] = None,
+    seed: Annotated[int | None, typer.Option(help="Random seed of the simulated data.")] = None,
+    gait: Annotated[
+        Literal["normal", "hemiparetic"], typer.Option(help="Simulated walking pattern.")
+    ] = "normal",
+) -> None:
+    """Simulate a home calibration and a walking session, analyse them, compare with truth.
+
+    Example: telegait demo --gait hemiparetic --out demo-output
+    """
+    settings = get_settings()
+    out = out or settings.data_dir
+    seed = settings.simulator.seed if seed is None else seed
+    out.mkdir(parents=True, exist_ok=True)
+    scene = SceneConfig(interferer=True)
+
+    calibration_path = out / f"calibration-{seed}.tgr"
+    if not calibration_path.exists():
+        write_simulation(
+            simulate_calibration(CalibrationConfig(seed=seed, scene=scene)), calibration_path, None
+        )
+    session_path = out / f"session-{seed}-{gait}.tgr"
+    if not session_path.exists():
+        sim = simulate_session(SessionConfig(seed=seed, gait=gait, scene=scene, n_passes=4))
+        write_simulation(sim, session_path, None)
+    truth = SessionTruth.load(truth_path(session_path))
+
+    scene_file = out / f"scene-{seed}.json"
+    calibrated = load_scene(calibration_path)
+    calibrated.save(scene_file)
+    echo(f"scene: walking line {calibrated.walking_line_length_mm / 1000:.2f} m, depth "
+         f"residual {calibrated.depth_residual_mm:.1f} mm -> {scene_file}")  # fmt: skip
+
+    with open_recording(session_path) as rec, progress("analysing the session"):
+        result = analyse_session(rec, calibrated)
+    report_file = out / f"report-{seed}-{gait}.json"
+    report_file.write_text(result.report.model_dump_json(indent=2))
+    echo("")
+    for line in report_lines(result.report):
+        echo(line)
+    echo("")
+    for line in truth_lines(truth, result.report):
+        echo(line)
+    echo(f"\nfull report: {report_file}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("demo")(demo)
