@@ -321,14 +321,16 @@ class CalibrationParams(_Frozen):
         source="not in the paper: above the sensor noise of a still room (docs/calibration.md)",
     )
     motion_min_pixels: int = _param(
-        150,
+        30,
         symbol="-",
         unit="pixels",
         algorithm="4",
         ge=1,
-        meaning="A frame shows significant motion if more pixels than this moved",
-        source="not in the paper: a still room has ~10 px of noise above motion_diff_ir and a "
-        "slowly drifting reflector ~50 px; a hand placing a marker moves 300-1700 px (simulator)",
+        meaning="A frame shows significant motion if a connected region of more pixels than "
+        "this moved",
+        source="not in the paper: a still room has isolated noise pixels above motion_diff_ir "
+        "and a slowly drifting reflector a region of ~20 px; a hand placing a marker moves "
+        "regions of 300-1700 px (simulator)",
     )
     stillness_frames: int = _param(
         3,

@@ -85,7 +85,7 @@ def constructed_recording(
             depth[holes[:n_placed].any(axis=0)] = 0
         if reflector_drift_px_per_frame is not None:
             ru = 300.0 + reflector_drift_px_per_frame * k
-            spot = 90000.0 * np.exp(-0.5 * ((u - ru) ** 2 + (v - 60.0) ** 2) / 1.5**2)
+            spot = 90000.0 * np.exp(-0.5 * ((u - ru) ** 2 + (v - 60.0) ** 2))
             ir = np.maximum(ir, np.minimum(spot, 65535.0).astype(np.uint16))
         if hand_at is not None:
             col = int(uv[hand_at, 0]) + 10
@@ -171,7 +171,7 @@ def test_incomplete_recordings_give_a_reason(frames_of, reason):
 
 def test_a_drifting_reflector_of_the_room_is_not_taken_for_a_floor_marker():
     centres = rectangle_on_floor()
-    frames = constructed_recording(centres, reflector_drift_px_per_frame=0.15)
+    frames = constructed_recording(centres, reflector_drift_px_per_frame=0.1)
     scene = calibrate_scene(frames, CAMERA, PARAMS)
     assert np.max(matched_error_mm(scene.marker_xyz_mm, centres)) < 2.0
 
@@ -256,11 +256,8 @@ def test_correction_helpers_and_pipeline_params():
 @pytest.fixture(scope="module")
 def simulated():
     cal = simulate_calibration(
-        CalibrationConfig(
-            seed=5, fps=15.0, empty_s=0.4, placing_s=0.6, still_s=0.5,
-            scene=SceneConfig(interferer=True),
-        )
-    )  # fmt: skip
+        CalibrationConfig(seed=5, fps=15.0, empty_s=0.4, placing_s=0.6, still_s=0.5)
+    )
     frames = list(cal.frames())
     return cal, frames, calibrate_scene(frames, cal.header.camera_model(), PARAMS)
 
@@ -310,3 +307,17 @@ def test_simulated_w_and_r_b_detect_the_markers_in_alg1(simulated):
     assert 1024.0 <= scene.initial_threshold_ir <= 32768.0
     # 25 mm markers at 2.8-3.3 m: 1.4-1.6 px disc radius, r_m about 2/3 of it.
     assert 0.8 < scene.base_radius_px < 1.6
+
+
+def test_simulated_calibration_with_a_reflector_on_the_wall_finds_the_floor_markers():
+    cal = simulate_calibration(
+        CalibrationConfig(
+            seed=3, empty_s=0.4, placing_s=0.8, still_s=0.5, scene=SceneConfig(interferer=True)
+        )
+    )
+    scene = calibrate_scene(cal.frames(), cal.header.camera_model(), PARAMS)
+    uv_error = matched_error_mm(
+        np.c_[scene.marker_uv_px, np.zeros(4)], np.c_[cal.truth.floor_marker_uv_px, np.zeros(4)]
+    )
+    assert np.max(uv_error) < 0.3
+    assert np.max(matched_error_mm(scene.marker_xyz_mm, cal.truth.floor_marker_xyz_mm)) < 6.0

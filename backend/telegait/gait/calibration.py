@@ -409,8 +409,10 @@ def _scan(
 
 
 def _moved_pixels(ir: NDArray[np.int32], prev: NDArray[np.int32], diff_ir: float) -> int:
-    """Frame subtraction: pixels whose IR changed by more than ``diff_ir``."""
-    return int(np.count_nonzero(np.abs(ir - prev) > diff_ir))
+    """Frame subtraction: the largest connected region of pixels whose IR changed by more
+    than ``diff_ir`` (noise moves isolated pixels, a drifting reflector a small patch)."""
+    _, areas = _blobs(np.abs(ir - prev) > diff_ir)
+    return int(areas.max(initial=0))
 
 
 def _update_markers(
