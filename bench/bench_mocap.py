@@ -26,10 +26,11 @@ from pathlib import Path  # noqa: E402
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
+
 from telegait.mocap.baseline import static_threshold_frame  # noqa: E402
 from telegait.mocap.pipeline import empty_scene_state, process_frame  # noqa: E402
 from telegait.mocap.scoring import match_frame  # noqa: E402
-from telegait.params import PipelineParams  # noqa: E402
+from telegait.params import LocateParams, PipelineParams  # noqa: E402
 from telegait.simulate import (  # noqa: E402
     CalibrationConfig,
     SessionConfig,
@@ -41,23 +42,37 @@ from telegait.simulate.config import SceneConfig, SubjectConfig  # noqa: E402
 cv2.setNumThreads(1)
 
 
+# Markers whose offset from the skin is across the viewing ray (on top of the shoulder,
+# behind the heel): the radius correction along the ray does not apply to them.
+EDGE = ("SHO", "HEEL")
+
+
 @dataclass
 class Tally:
     visible: int = 0
     detected: int = 0
     false_blobs: int = 0
+    partial: int = 0
     frames: int = 0
     centroid_px: list[float] = field(default_factory=list)
     error_3d_mm: list[float] = field(default_factory=list)
+    facing_mm: list[float] = field(default_factory=list)
+    edge_mm: list[float] = field(default_factory=list)
     surface_mm: list[float] = field(default_factory=list)
     time_s: list[float] = field(default_factory=list)
     per_session_detected: list[float] = field(default_factory=list)
 
     def add(self, markers, truth, i, elapsed_s):
-        score = match_frame(markers.uv_px, truth.marker_uv_px[i], truth.marker_visible[i])
+        score = match_frame(
+            markers.uv_px,
+            truth.marker_uv_px[i],
+            truth.marker_visible[i],
+            visible_fraction=truth.marker_visible_fraction[i],
+        )
         self.visible += score.n_visible
         self.detected += score.n_detected
         self.false_blobs += score.n_false
+        self.partial += score.n_partial
         self.frames += 1
         self.time_s.append(elapsed_s)
         ok = score.marker >= 0
@@ -66,6 +81,11 @@ class Tally:
         true_centre = truth.marker_xyz_mm[i][score.marker[ok]]
         err = np.linalg.norm(centre - true_centre, axis=1)
         self.error_3d_mm.extend(err[np.isfinite(err)])
+        edge = np.isin(
+            score.marker[ok], [j for j, n in enumerate(truth.marker_names) if n[2:] in EDGE]
+        )
+        self.edge_mm.extend(err[edge & np.isfinite(err)])
+        self.facing_mm.extend(err[~edge & np.isfinite(err)])
         surf = np.linalg.norm(
             markers.surface_xyz_mm[ok] - truth.marker_base_xyz_mm[i][score.marker[ok]], axis=1
         )
@@ -81,6 +101,10 @@ class Tally:
             "detected_pct": 100 * self.detected / max(self.visible, 1),
             "detected_sd": float(np.std(sess)) if len(sess) > 1 else 0.0,
             "false_per_frame": self.false_blobs / max(self.frames, 1),
+            "partial_per_frame": self.partial / max(self.frames, 1),
+            "facing_median_mm": _pct(self.facing_mm, 50),
+            "facing_p95_mm": _pct(self.facing_mm, 95),
+            "edge_median_mm": _pct(self.edge_mm, 50),
             "recall": [100 * np.mean(c <= b) if len(c) else 0.0 for b in (0.5, 1.5, 2.5)],
             "median_mm": float(np.median(e)) if len(e) else np.nan,
             "p95_mm": float(np.percentile(e, 95)) if len(e) else np.nan,
@@ -90,20 +114,28 @@ class Tally:
         }
 
 
+def _pct(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if len(values) else float("nan")
+
+
 def run_session(config: SessionConfig, frames: int, tallies: dict[str, Tally]):
     sim = simulate_session(config)
     truth = sim.truth
     camera = sim.header.camera_model()
-    params = PipelineParams()
+    # Depth calibration: the scene's systematic depth error, as a depth calibration would
+    # give it (the simulator states it in the truth).
+    params = PipelineParams(
+        locate=LocateParams(depth_scale=truth.depth_scale, depth_bias_mm=truth.depth_bias_mm)
+    )
     calib = simulate_calibration(
         CalibrationConfig(seed=config.seed, scene=config.scene, realism=config.realism)
     )
     empty = [f.ir for _, f in zip(range(10), calib.frames(), strict=False)]
     state = empty_scene_state(empty, camera, params)
     before = {k: (t.visible, t.detected) for k, t in tallies.items()}
-    for i, frame in enumerate(sim.frames()):
-        if i >= frames:
-            break
+    walk = next(p for p in sim.header.phases if p.name == "walk")
+    for i in range(walk.start_frame, min(walk.start_frame + frames, sim.n_frames)):
+        frame = sim.render_frame(i)
         t0 = time.perf_counter()
         ours, state = process_frame(frame.ir, frame.depth_mm, camera, params, state)
         t1 = time.perf_counter()
@@ -133,16 +165,21 @@ def sessions(n: int):
 
 def table(rows: dict[str, dict]) -> list[str]:
     lines = [
-        "| Method | Detected (%) | False blobs/frame | Recall β=0.5 | β=1.5 | β=2.5 "
-        "| 3D median (mm) | 3D p95 (mm) | skin median (mm) | t median (ms) | t p95 (ms) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| Method | Detected (%) | False blobs/frame | Partly hidden seen/frame "
+        "| Recall β=0.5 | β=1.5 | β=2.5 | 3D median (mm) | 3D p95 (mm) "
+        "| facing median / p95 (mm) | SHO+HEEL median (mm) | skin median (mm) "
+        "| t median (ms) | t p95 (ms) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, r in rows.items():
         rec = r["recall"]
         lines.append(
             f"| {name} | {r['detected_pct']:.2f} ± {r['detected_sd']:.2f} "
-            f"| {r['false_per_frame']:.3f} | {rec[0]:.2f} | {rec[1]:.2f} | {rec[2]:.2f} "
-            f"| {r['median_mm']:.1f} | {r['p95_mm']:.1f} | {r['surface_median_mm']:.1f} "
+            f"| {r['false_per_frame']:.3f} | {r['partial_per_frame']:.3f} "
+            f"| {rec[0]:.2f} | {rec[1]:.2f} | {rec[2]:.2f} "
+            f"| {r['median_mm']:.1f} | {r['p95_mm']:.1f} "
+            f"| {r['facing_median_mm']:.1f} / {r['facing_p95_mm']:.1f} "
+            f"| {r['edge_median_mm']:.1f} | {r['surface_median_mm']:.1f} "
             f"| {r['t_median_ms']:.3f} | {r['t_p95_ms']:.3f} |"
         )
     return lines
@@ -167,7 +204,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sessions", type=int, default=8)
     ap.add_argument("--frames", type=int, default=300, help="frames per session")
-    ap.add_argument("--sweep-frames", type=int, default=150)
+    ap.add_argument("--sweep-frames", type=int, default=100)
     ap.add_argument("--out", type=Path, default=Path("bench/results/mocap.md"))
     args = ap.parse_args()
     lines = [
@@ -183,7 +220,15 @@ def main() -> None:
         "height 1550 + 40k mm, default realism, interfering object on; cleaning seeded from "
         "10 empty-scene frames of the matching scene calibration. Detection = a one-to-one "
         "match within 3 px of a visible marker's true projected centre; 3D error = detected "
-        "sphere centre vs true centre; skin = raw surface estimate vs the true skin point.",
+        "sphere centre vs true centre; skin = raw surface estimate vs the true skin point. "
+        "Frames from the start of walking (the static stand skipped). A detection of a marker "
+        "the truth calls not visible (< 50 % unoccluded) but partly in view is counted as "
+        "'partly hidden seen', neither detected nor false. Depth corrected for the scene's "
+        "systematic error (depth = 1.005 z + 15 mm) as a depth calibration would "
+        "(LocateParams.depth_scale, depth_bias_mm); uncorrected, every 3D error grows by "
+        "~30 mm at 3 m. Alg. 3 cluster mode 'normal' for every blob (the core has no labels). "
+        "'facing' = HIP, KNEE, ANKLE, TOE (offset from the skin towards the camera); SHO and "
+        "HEEL sit on top of / behind the body (offset across the viewing ray).",
         "",
         "## Default realism",
         "",
@@ -201,6 +246,8 @@ def main() -> None:
         "## Realism sweeps (2 sessions each)",
         "",
     ]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join([*lines, "(sweeps running)"]) + "\n")
     sweeps = {
         "motion_blur": [1.0, 2.0, 4.0],
         "ir_noise": [1.0, 3.0, 6.0],
@@ -217,6 +264,7 @@ def main() -> None:
                 )
             lines.append(f"### {knob} = {value}")
             lines += ["", *table({k: t.row() for k, t in tallies.items()}), ""]
+            args.out.write_text("\n".join([*lines, "(sweeps running)"]) + "\n")
     for distance in (2500.0, 3500.0, 4000.0):
         tallies = {"adaptive": Tally(), "static": Tally()}
         for config in base:

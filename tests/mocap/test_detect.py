@@ -1,6 +1,7 @@
 import cv2
 import numpy as np
 import pytest
+
 from telegait.mocap.detect import InputFrameError, check_frame, detect_blobs, find_candidates
 
 from .handmade import SHAPE, disc_coverage, ir_frame

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from telegait.mocap.camera import CameraModel, project_points
 from telegait.mocap.locate import MarkerFlag, camera_space, locate_markers, recover_depth
 from telegait.params import LocateParams

@@ -2,6 +2,7 @@ import io
 
 import numpy as np
 import pytest
+
 from telegait.mocap import cleaning
 from telegait.mocap.baseline import static_threshold_frame
 from telegait.mocap.camera import CameraModel
@@ -142,3 +143,37 @@ def test_markers_file_round_trips():
 
 def test_state_starts_empty():
     assert MocapState().window == () and MocapState().tracks == ()
+
+
+def test_hot_pixels_of_the_empty_scene_are_masked_not_tracked():
+    p = params()
+    empty = ir_frame([INTERFERER], background=600.0)
+    empty[300, 50] = 65535  # a hot pixel, there in every empty frame
+    state = empty_scene_state([empty] * 3, CAM, p)
+    assert len(state.tracks) == 1
+    np.testing.assert_array_equal(state.defect_index, [300 * SHAPE[1] + 50])
+    f = next(frames(1))
+    ir = f.ir.copy()
+    ir[300, 50] = 65535
+    m, _ = process_frame(ir, f.depth_mm, CAM, p, state)
+    assert len(m) == 4
+    assert np.min(np.hypot(m.uv_px[:, 0] - 50, m.uv_px[:, 1] - 300)) > 10
+
+
+def test_partly_hidden_interferer_does_not_drag_its_track():
+    # The subject walks in front: the object's visible part shrinks, then it disappears. The
+    # biased centroids are not used and the hidden track holds still (no extrapolation).
+    cp = CleaningParams()
+    u0, v0 = INTERFERER[:2]
+    track = cleaning.new_track(np.array([u0, v0]), INTERFERER[2], cp)
+    full = ir_frame([INTERFERER])
+    track = cleaning.measure_tracks(full, 1000.0, (track,), cp)[0]
+    half = full.copy()
+    half[:, : int(u0)] = 0
+    for ir in [half, half, np.zeros(SHAPE, np.uint16), np.zeros(SHAPE, np.uint16)]:
+        track = cleaning.measure_tracks(ir, 1000.0, (track,), cp)[0]
+    assert track.missed_frames == 4
+    np.testing.assert_allclose(track.uv_px, [u0, v0], atol=0.1)
+    track = cleaning.measure_tracks(full, 1000.0, (track,), cp)[0]
+    assert track.missed_frames == 0
+    np.testing.assert_allclose(track.uv_px, [u0, v0], atol=0.1)

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from telegait.mocap.detect import find_candidates
 from telegait.mocap.threshold import WindowEntry, adaptive_threshold, floor_threshold
 from telegait.params import ThresholdParams

@@ -15,7 +15,7 @@ measurement matrix ``H``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,34 +40,56 @@ class Track:
     region_radius_px : float
         Largest region radius measured so far.
     missed_frames : int
-        Frames since the last measurement.
+        Frames since the last accepted measurement.
+    area_px : float
+        Bright pixel count of the first measurement (0 = unknown). A later measurement with
+        less than ``CleaningParams.min_area_fraction`` of it is the object partly hidden (the
+        subject walking in front): its centroid is biased, so it is not used.
     """
 
     x: NDArray[np.float64]
     P: NDArray[np.float64]
     region_radius_px: float
     missed_frames: int = 0
+    area_px: float = 0.0
 
     @property
     def uv_px(self) -> NDArray[np.float64]:
         return self.x[:2]
 
 
-def new_track(uv_px: NDArray[np.float64], region_radius_px: float, params: CleaningParams) -> Track:
+def new_track(
+    uv_px: NDArray[np.float64],
+    region_radius_px: float,
+    params: CleaningParams,
+    area_px: float = 0.0,
+) -> Track:
     """A track at rest at ``uv_px``; position known to ``R``, velocity to one gate a frame."""
     x = np.array([uv_px[0], uv_px[1], 0.0, 0.0])
     r2 = params.measurement_noise_px**2
     v2 = params.gate_px**2
-    return Track(x, np.diag([r2, r2, v2, v2]), float(region_radius_px))
+    return Track(x, np.diag([r2, r2, v2, v2]), float(region_radius_px), 0, float(area_px))
 
 
 def predict(track: Track, params: CleaningParams) -> Track:
-    """Kalman predict: ``x = F x``, ``P = F P F^T + Q`` (white-noise acceleration)."""
+    """Kalman predict: ``x = F x``, ``P = F P F^T + Q`` (white-noise acceleration).
+
+    A track that missed its last measurement holds still (velocity set to 0): interferers
+    are static or slow, and the velocity of an object that disappeared behind the subject
+    is not to be extrapolated over the seconds it stays hidden.
+    """
     q = params.process_noise_px**2
     # Discrete white-noise acceleration for dt = 1 frame, per axis [[1/4, 1/2], [1/2, 1]].
     Q = q * np.array([[0.25, 0, 0.5, 0], [0, 0.25, 0, 0.5], [0.5, 0, 1, 0], [0, 0.5, 0, 1]])
+    x = track.x
+    if track.missed_frames > 0:
+        x = np.array([x[0], x[1], 0.0, 0.0])
     return Track(
-        _F @ track.x, _F @ track.P @ _F.T + Q, track.region_radius_px, track.missed_frames + 1
+        _F @ x,
+        _F @ track.P @ _F.T + Q,
+        track.region_radius_px,
+        track.missed_frames + 1,
+        track.area_px,
     )
 
 
@@ -80,7 +102,7 @@ def update(
     K = track.P @ _H.T @ np.linalg.inv(S)
     x = track.x + K @ (z - _H @ track.x)
     P = (np.eye(4) - K @ _H) @ track.P
-    return Track(x, P, max(track.region_radius_px, float(region_radius_px)), 0)
+    return Track(x, P, max(track.region_radius_px, float(region_radius_px)), 0, track.area_px)
 
 
 def exclusion_discs(
@@ -99,9 +121,9 @@ def start_tracks(
 ) -> tuple[Track, ...]:
     """Add a track for every blob not already within the gate of one (initial frames)."""
     out = list(tracks)
-    for uv, radius in zip(blobs.uv_px, blobs.region_radius_px, strict=True):
+    for uv, radius, area in zip(blobs.uv_px, blobs.region_radius_px, blobs.n_pixels, strict=True):
         if all(math.dist(uv, t.uv_px) > params.gate_px for t in out):
-            out.append(new_track(uv, radius, params))
+            out.append(new_track(uv, radius, params, float(area)))
     return tuple(out)
 
 
@@ -111,8 +133,10 @@ def measure_tracks(
     """Predict every track, then update it from the bright pixels inside its gate.
 
     A track's measurement is the ``P - e_d``-weighted centroid of the pixels above
-    ``threshold_ir`` within ``gate_px + region_radius_px`` of the prediction. Tracks unseen
-    for more than ``max_missed_frames`` are dropped.
+    ``threshold_ir`` within ``gate_px + region_radius_px`` of the prediction (widened while
+    the track is unseen). A measurement with fewer bright pixels than
+    ``min_area_fraction`` of the track's first one is the object partly hidden and is not
+    used. Tracks unseen for more than ``max_missed_frames`` are dropped.
 
     Parameters
     ----------
@@ -130,20 +154,26 @@ def measure_tracks(
     for track in tracks:
         track = predict(track, params)
         u, v = track.uv_px
-        reach = params.gate_px + track.region_radius_px
+        # Reach: the gate around the region, widened while the track is unseen (the
+        # object may have drifted behind the subject), at most by two gates.
+        widen = min(params.gate_px * 2, track.missed_frames * params.process_noise_px)
+        reach = params.gate_px + track.region_radius_px + widen
         c0, c1 = max(int(u - reach), 0), min(int(u + reach) + 2, width)
         r0, r1 = max(int(v - reach), 0), min(int(v + reach) + 2, height)
         if c0 < c1 and r0 < r1:
             window = ir[r0:r1, c0:c1].astype(np.float64) - threshold_ir
             rows, cols = np.mgrid[r0:r1, c0:c1]
             bright = (window > 0) & (np.hypot(cols - u, rows - v) <= reach)
-            if bright.any():
+            area = int(np.count_nonzero(bright))
+            if area and area >= params.min_area_fraction * track.area_px:
                 weight = window[bright]
                 z = np.array(
                     [np.sum(cols[bright] * weight), np.sum(rows[bright] * weight)]
                 ) / np.sum(weight)
                 radius = float(np.max(np.hypot(cols[bright] - z[0], rows[bright] - z[1])))
                 track = update(track, z, radius, params)
+                if track.area_px == 0:
+                    track = replace(track, area_px=float(area))
         if track.missed_frames <= params.max_missed_frames:
             out.append(track)
     return tuple(out)

@@ -123,6 +123,7 @@ def find_candidates(
     floor_ir: float,
     exclude_uv_px: NDArray[np.float64] | None = None,
     exclude_radius_px: NDArray[np.float64] | None = None,
+    exclude_index: NDArray[np.int64] | None = None,
 ) -> Candidates:
     """Scan the frame once and pack the pixels above ``floor_ir`` into a mosaic.
 
@@ -136,6 +137,8 @@ def find_candidates(
         Centres of discs to leave out (tracked interferers, :mod:`telegait.mocap.cleaning`).
     exclude_radius_px : ndarray of shape (T,), optional
         Radii of those discs.
+    exclude_index : ndarray of int, optional
+        Flat indices ``v * W + u`` of single pixels to leave out (hot pixels).
 
     Returns
     -------
@@ -148,6 +151,11 @@ def find_candidates(
     points = points.reshape(-1, 2)  # OpenCV 4 gives (N, 1, 2), OpenCV 5 (N, 2)
     u = points[:, 0].astype(np.intp)
     v = points[:, 1].astype(np.intp)
+    if exclude_index is not None and len(exclude_index):
+        keep = ~np.isin(v * ir.shape[1] + u, exclude_index)
+        u, v = u[keep], v[keep]
+        if len(u) == 0:
+            return _empty_candidates(floor_ir)
     if exclude_uv_px is not None and len(exclude_uv_px):
         d2 = (u[:, None] - exclude_uv_px[None, :, 0]) ** 2 + (
             v[:, None] - exclude_uv_px[None, :, 1]

@@ -251,7 +251,9 @@ def camera_space(
     uv_px : ndarray of shape (K, 2)
         Centroids in the distorted image (undistorted here, then back-projected).
     z_mm : ndarray of shape (K,)
-        Skin depth from :func:`recover_depth`; NaN gives NaN rows.
+        Skin depth read from the depth image by :func:`recover_depth`; NaN gives NaN rows.
+        Corrected for the sensor's systematic error (``LocateParams.depth_scale`` and
+        ``depth_bias_mm``, identity by default) before back-projection.
     params : LocateParams
 
     Returns
@@ -262,6 +264,7 @@ def camera_space(
     """
     xy = undistort_pixels(camera, uv_px)
     ray = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+    z_mm = (z_mm - params.depth_bias_mm) / params.depth_scale
     surface = ray * z_mm[:, None]
     unit = ray / np.linalg.norm(ray, axis=1, keepdims=True)
     return surface, surface - params.skin_to_centre_mm * unit

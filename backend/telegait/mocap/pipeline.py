@@ -91,15 +91,20 @@ class MocapState:
     window: tuple[WindowEntry, ...] = ()
     tracks: tuple[cleaning.Track, ...] = ()
     n_frames: int = 0
+    defect_index: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    """Sorted flat indices (``v * width + u``) of single bright pixels of the empty scene
+    (hot pixels): left out of detection, no tracking needed."""
 
 
 def empty_scene_state(
     ir_frames: Iterable[NDArray[np.uint16]], camera: CameraModel, params: PipelineParams
 ) -> MocapState:
-    """A starting state whose Kalman tracks hold every blob of frames of the empty scene.
+    """A starting state that excludes every blob of frames of the empty scene.
 
     Scene calibration (Alg. 4) records the room before any marker is placed; whatever is
-    bright there (reflective objects, glints, hot pixels) is an interferer. Pass the state
+    bright there (reflective objects, glints, hot pixels) is an interferer. One-pixel blobs
+    seen in every frame (hot pixels) become fixed excluded pixels, the others Kalman tracks
+    (:mod:`telegait.mocap.cleaning`). Pass the state
     returned here as the first ``state`` of :func:`process_frame` or to
     :func:`detect_recording`.
 
@@ -113,18 +118,29 @@ def empty_scene_state(
     Returns
     -------
     MocapState
-        Empty scan window, the interferer tracks, ``n_frames`` 0.
+        Empty scan window, the interferer tracks and hot pixels, ``n_frames`` 0.
     """
     camera = check_camera(camera)
     tp, cp = params.threshold, params.cleaning
     w = tp.initial_threshold_ir
+    singles: list[set[int]] = []
     tracks: tuple[cleaning.Track, ...] = ()
     for k, ir in enumerate(ir_frames):
         ir = check_frame(f"ir_frames[{k}]", ir, (camera.height, camera.width))
-        tracks = cleaning.measure_tracks(ir, w, tracks, cp)
         blobs = detect_blobs(find_candidates(ir, w), w)
-        tracks = cleaning.start_tracks(blobs, tracks, cp)
-    return MocapState(tracks=tracks)
+        one = blobs.n_pixels == 1
+        uv = np.rint(blobs.uv_px[one]).astype(np.int64)
+        singles.append(set((uv[:, 1] * camera.width + uv[:, 0]).tolist()))
+        tracks = cleaning.measure_tracks(ir, w, tracks, cp)
+        tracks = cleaning.start_tracks(blobs.take(np.flatnonzero(~one)), tracks, cp)
+    defects = set.intersection(*singles) if singles else set()
+    # A one-pixel blob that was not there in every frame is tracked like any interferer.
+    for s in singles:
+        for idx in sorted(s - defects):
+            uv = np.array([idx % camera.width, idx // camera.width], np.float64)
+            if all(np.hypot(*(uv - t.uv_px)) > cp.gate_px for t in tracks):
+                tracks = (*tracks, cleaning.new_track(uv, 0.0, cp, 1.0))
+    return MocapState(tracks=tracks, defect_index=np.array(sorted(defects), np.int64))
 
 
 def check_camera(camera: object) -> CameraModel:
@@ -184,12 +200,14 @@ def process_frame(
     initialising = state.n_frames < cp.initial_frames
     tracks = state.tracks
     exclude_uv, exclude_radius = cleaning.exclusion_discs(tracks, cp)
-    candidates = find_candidates(ir, floor_threshold(state.window, tp), exclude_uv, exclude_radius)
+    candidates = find_candidates(
+        ir, floor_threshold(state.window, tp), exclude_uv, exclude_radius, state.defect_index
+    )
     flags = FrameFlag(0)
     if candidates.n_regions > tp.max_blobs:
         markers = empty_markers(index, timestamp_us, np.nan, 0, FrameFlag.TOO_MANY_BLOBS)
         tracks = cleaning.measure_tracks(ir, tp.initial_threshold_ir, tracks, cp)
-        return markers, MocapState(state.window, tracks, state.n_frames + 1)
+        return markers, MocapState(state.window, tracks, state.n_frames + 1, state.defect_index)
     result = adaptive_threshold(candidates, state.window, tp, soft_edges=tp.soft_edge_centroids)
     blobs = result.blobs
     if result.n_iterations >= tp.max_iterations:
@@ -199,7 +217,7 @@ def process_frame(
         tracks = cleaning.start_tracks(blobs, tracks, cp)
         flags |= FrameFlag.INITIALISING
         blobs = Blobs.empty()
-    next_state = MocapState(result.window, tracks, state.n_frames + 1)
+    next_state = MocapState(result.window, tracks, state.n_frames + 1, state.defect_index)
     markers = locate_frame(
         blobs,
         depth_mm,
