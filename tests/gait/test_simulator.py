@@ -87,8 +87,8 @@ def test_foot_model_finds_the_simulated_rocker_points(normal_truth):
 
 @pytest.mark.xfail(
     strict=False,
-    reason="passed on the simulator as of this morning (HS median 6 ms); the simulator's foot "
-    "kinematics are being changed and the HS median is now 16 ms (docs/gait.md)",
+    reason="simulator with the lab-shaped swing ankle pitch: near-foot heel strikes 0-80 ms off, "
+    "far foot seen by its HEEL only (no foot frame); bench/results/events.md",
 )
 def test_rigid_foot_events_are_close_to_the_truth_and_beat_the_marker_curves(normal_truth):
     traj = _trajectories(normal_truth)
@@ -100,3 +100,55 @@ def test_rigid_foot_events_are_close_to_the_truth_and_beat_the_marker_curves(nor
     assert np.median(np.abs(to)) <= 25.0
     # the marker's own toe curve rises from heel rise on: toe off far too early
     assert np.median(np.abs(to_m)) > 100.0 and np.median(np.abs(hs_m)) > 25.0
+
+
+def _raw(tr, seed=1):
+    rng = np.random.default_rng(seed)
+    xyz = np.asarray(tr.marker_xyz_mm, dtype=np.float64)
+    xyz = xyz + rng.normal(0.0, 2.0, xyz.shape)
+    xyz[~np.asarray(tr.marker_visible)] = np.nan
+    return MarkerTrajectories(
+        np.asarray(tr.timestamps_us) * 1e-6,
+        tuple(tr.marker_names),
+        xyz,
+        np.asarray(tr.floor_normal),
+        float(tr.floor_offset_mm),
+    )
+
+
+def test_passes_cover_the_true_passes_although_the_far_hip_is_hidden(normal_truth):
+    # The far hip is hidden for most of each pass; the pelvis point must not jump by half the
+    # pelvis width when it disappears (that cut the passes by 0.3-1.3 s).
+    from telegait.gait.passes import find_passes
+
+    gp = PipelineParams().gait
+    passes = find_passes(
+        _trajectories(normal_truth),
+        min_speed_m_s=gp.min_pass_speed_m_s,
+        min_duration_s=gp.min_pass_duration_s,
+        max_heading_change_deg=gp.max_heading_change_deg,
+    )
+    assert len(passes) == len(normal_truth.passes)
+    for p, (a, b, _) in zip(passes, normal_truth.passes, strict=True):
+        assert abs(p.start_s - a) < 0.3 and abs(p.end_s - b) < 0.5
+
+
+def test_strides_inside_the_steady_part_of_a_pass_are_kept(normal_truth):
+    # The pass's first and last stride in time (either side) are excluded, not each side's
+    # first and last: a stride of the near foot inside the pass is accepted and measured.
+    from telegait.gait.analyse import analyse_trajectories
+
+    rep = analyse_trajectories(_raw(normal_truth))
+    assert rep.status != "failed"
+    accepted = [s for s in rep.strides if s.accepted]
+    assert {s.side for s in accepted} == {"R", "L"}
+    for s in rep.strides:
+        if "first stride of the pass" in s.rejection_reasons:
+            assert s.heel_strike_s == min(
+                x.heel_strike_s for x in rep.strides if x.pass_index == s.pass_index
+            )
+    for s in accepted:
+        rows = np.asarray(normal_truth.strides[s.side])
+        i = int(np.argmin(np.abs(rows[:, 0] - s.heel_strike_s)))
+        assert abs(rows[i, 0] - s.heel_strike_s) < 0.1
+        assert abs(s.values["stride_length_mm"] - rows[i, 2]) / rows[i, 2] < 0.03

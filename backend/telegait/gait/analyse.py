@@ -226,6 +226,7 @@ def analyse_trajectories(
     for i, p in usable:
         per_side = {s: _contacts(tr, events[s], p, s) for s in SIDES}
         angles = {s: sagittal_angles_deg(tr, s, p.e_fwd) for s in SIDES} if has_angles else None
+        pass_strides: dict[str, list[Stride]] = {}
         for s in SIDES:
             o = "L" if s == "R" else "R"
             kin = {}
@@ -239,8 +240,16 @@ def analyse_trajectories(
             strides = build_strides(
                 s, i, per_side[s], events[s].toe_off_s, per_side[o], events[o].toe_off_s, **kin
             )
-            for n, st in enumerate(strides):
-                results.append(_judge(tr, st, p, n, len(strides), gp, angles, curves))
+            pass_strides[s] = strides
+        # Gait initiation and termination: the pass's first and last stride in time, of either
+        # side, are excluded; a stride of the other side overlapping them is steady walking.
+        starts = [st.hs_s for s in SIDES for st in pass_strides[s]]
+        ends = [st.next_hs_s for s in SIDES for st in pass_strides[s]]
+        for s in SIDES:
+            for st in pass_strides[s]:
+                first = bool(starts) and st.hs_s == min(starts)
+                last = bool(ends) and st.next_hs_s == max(ends)
+                results.append(_judge(tr, st, p, first, last, gp, angles, curves))
     return _summarise(params, subject, gaps, pass_reports, results, curves, has_angles)
 
 
@@ -248,6 +257,7 @@ def _foot_events(tr: MarkerTrajectories, params: PipelineParams) -> dict[str, Fo
     """Events of both feet with ``params.gait.event_method`` (docs/gait.md, step 4)."""
     gp = params.gait
     heights = {s: (tr.height_mm(f"{s}_HEEL"), tr.height_mm(f"{s}_TOE")) for s in SIDES}
+    heights_m = dict(heights)
     if gp.event_method == "alg6_foot":
         feet = {s: (tr.marker(f"{s}_HEEL"), tr.marker(f"{s}_TOE")) for s in SIDES}
         model = fit_foot_model(
@@ -258,10 +268,10 @@ def _foot_events(tr: MarkerTrajectories, params: PipelineParams) -> dict[str, Fo
             params.events,
             contact_band_mm=gp.contact_band_mm,
         )
-        heights = {
-            s: contact_point_heights_mm(*feet[s], tr.floor_normal, tr.floor_offset_mm, model)
-            for s in SIDES
-        }
+        heights = {}
+        for s in SIDES:
+            hh, th = contact_point_heights_mm(*feet[s], tr.floor_normal, tr.floor_offset_mm, model)
+            heights[s] = (_marker_fallback(hh, heights_m[s][0]), th)
     return {
         s: detect_events(
             tr.t_s,
@@ -272,6 +282,21 @@ def _foot_events(tr: MarkerTrajectories, params: PipelineParams) -> dict[str, Fo
         )
         for s in SIDES
     }
+
+
+def _marker_fallback(
+    point_h: NDArray[np.float64], marker_h: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The rocker point's height, else (TOE hidden: no foot frame) the HEEL marker's height
+    shifted by their median difference, so a foot seen by its heel alone still has heel strikes
+    (timed on the marker, less accurately: docs/gait.md)."""
+    both = np.isfinite(point_h) & np.isfinite(marker_h)
+    if not both.any():
+        return marker_h.copy()
+    out = point_h.copy()
+    only = ~np.isfinite(point_h) & np.isfinite(marker_h)
+    out[only] = marker_h[only] + float(np.median(point_h[both] - marker_h[both]))
+    return out
 
 
 def _contacts(tr: MarkerTrajectories, ev: FootEvents, p: WalkingPass, side: str) -> list[Contact]:
@@ -289,16 +314,16 @@ def _judge(
     tr: MarkerTrajectories,
     st: Stride,
     p: WalkingPass,
-    n: int,
-    n_strides: int,
+    first: bool,
+    last: bool,
     gp: GaitParams,
     angles: dict[str, dict[str, NDArray[np.float64]]] | None,
     curves: dict[str, dict[str, list[NDArray[np.float64]]]],
 ) -> StrideResult:
     reasons = list(st.reasons)
-    if gp.exclude_end_strides and n == 0:
+    if gp.exclude_end_strides and first:
         reasons.insert(0, "first stride of the pass")
-    if gp.exclude_end_strides and n == n_strides - 1:
+    if gp.exclude_end_strides and last:
         reasons.insert(0, "last stride of the pass")
     comps, problems = stride_quality(tr, st.side, st.hs_s, st.next_hs_s, p.e_fwd)
     score = min(comps.values())

@@ -47,6 +47,8 @@ from scipy.optimize import nnls
 from telegait.params import EventParams
 
 _WINDOW_S = 0.25
+_RISE_MM = 8.0
+_TOE_SPEED_MM_S = 300.0
 METHODS = ("alg6", "alg6_contact", "alg6_foot")
 
 
@@ -370,8 +372,8 @@ def fit_foot_model(
         e1, e2, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm)
         ps = [p for p in find_plateaus(heel_h, params) if p.start_locked and p.stop_locked]
         hs = [float(t_s[p.start]) for p in ps]
-        rise = [float(t_s[p.stop - 1]) for p in ps]
-        data.append([heel, e1, e2, heel_h, e1_h, e2_h, hs, rise, [r + 0.08 for r in rise]])
+        rise, to = _initial_rise_and_toe_off(t_s, heel_h, toe, hs)
+        data.append([heel, e1, e2, heel_h, e1_h, e2_h, hs, rise, to])
     marker_len = [np.nanmedian(np.linalg.norm(f[1] - f[0], axis=1)) for f in feet]
     heel_marker = (0.0, 0.0)
     toe_marker = (float(np.nanmedian(marker_len)) if marker_len else 0.0, 0.0)
@@ -403,6 +405,35 @@ def fit_foot_model(
             d[6] = [_nearest(ev.heel_strike_s, h, 0.15) for h in hs]
             d[8] = [_next_after(ev.toe_off_s, r, o) for r, o in zip(rise, to, strict=True)]
     return FootModel(heel_pt, toe_pt, n_heel, n_toe)
+
+
+def _initial_rise_and_toe_off(
+    t_s: NDArray[np.float64],
+    heel_h: NDArray[np.float64],
+    toe_xyz: NDArray[np.float64],
+    hs: list[float],
+) -> tuple[list[float], list[float]]:
+    """First guesses of heel rise and toe off after each heel strike, from the markers.
+
+    Heel rise: the heel marker first rises ``_RISE_MM`` above its level 150-300 ms after the
+    strike (foot flat). Toe off: the TOE marker's speed first exceeds ``_TOE_SPEED_MM_S`` after
+    heel rise (it barely moves while the foot rolls about the forefoot), else heel rise + 80 ms.
+    """
+    speed = np.linalg.norm(np.gradient(toe_xyz, t_s, axis=0), axis=1)
+    rise, to = [], []
+    for h in hs:
+        flat = (t_s >= h + 0.15) & (t_s <= h + 0.3) & np.isfinite(heel_h)
+        if np.count_nonzero(flat) < 3:
+            rise.append(h + 0.3)
+            to.append(h + 0.38)
+            continue
+        level = float(np.median(heel_h[flat]))
+        up = np.flatnonzero((t_s > h + 0.15) & (heel_h > level + _RISE_MM))
+        r = float(t_s[up[0]]) if up.size else h + 0.3
+        fast = np.flatnonzero((t_s > r) & (speed > _TOE_SPEED_MM_S))
+        rise.append(r)
+        to.append(float(t_s[fast[0]]) if fast.size and t_s[fast[0]] < r + 0.6 else r + 0.08)
+    return rise, to
 
 
 def contact_point_heights_mm(
@@ -586,6 +617,19 @@ def plateau_event_s(
     return _crossing_s(t_s, height_mm, i_out, i_in, level)
 
 
+def _on_floor(h: NDArray[np.float64], plateaus: list[Plateau], band_mm: float) -> list[Plateau]:
+    """Plateaus whose median height is within ``band_mm`` of the floor level.
+
+    The floor level is the curve's 5th percentile: a swing-phase dip of the curve (a local
+    minimum well above the floor) is no stance.
+    """
+    if not plateaus:
+        return []
+    med = np.array([np.nanmedian(h[p.start : p.stop]) for p in plateaus])
+    floor = float(np.nanpercentile(h, 5))
+    return [p for p, m in zip(plateaus, med, strict=True) if m <= floor + 0.5 * band_mm]
+
+
 @dataclass(frozen=True)
 class FootEvents:
     """Events of one foot: heel strikes with their heel plateau, and toe offs (s)."""
@@ -655,7 +699,7 @@ def detect_events(
     ]
     to = [
         plateau_event_s(t_s, toe, p, "stop", **kw)
-        for p in find_plateaus(toe, params)
+        for p in _on_floor(toe, find_plateaus(toe, params), contact_band_mm)
         if p.stop_locked
     ]
     return FootEvents(

@@ -47,8 +47,38 @@ class Walkway:
     half_width_mm: float
 
 
+def _offset_filled(
+    t_s: NDArray[np.float64], x: NDArray[np.float64], ref: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """x (F, 3) where measured, else ``ref`` plus the offset x - ref interpolated in time."""
+    both = np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(ref), axis=1)
+    out = x.copy()
+    need = ~np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(ref), axis=1)
+    if np.count_nonzero(both) == 0 or not need.any():
+        return out
+    d = x[both] - ref[both]
+    off = np.stack([np.interp(t_s[need], t_s[both], d[:, k]) for k in range(3)], axis=1)
+    out[need] = ref[need] + off
+    return out
+
+
 def pelvis_mm(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
-    """Pelvis reference point (F, 3): mean of R_HIP and L_HIP, else of all markers, mm."""
+    """Pelvis reference point (F, 3): mean of R_HIP and L_HIP, else of all markers, mm.
+
+    A hip marker hidden while the other is seen (the far hip of a side view) is replaced by the
+    seen one plus their offset interpolated in time from the samples where both are seen, so the
+    point does not jump by half the pelvis width when a marker disappears; where neither hip is
+    seen, the shoulders stand in the same way.
+    """
+    t = trajectories.t_s
+    if trajectories.has("R_HIP") and trajectories.has("L_HIP"):
+        r, left = trajectories.marker("R_HIP"), trajectories.marker("L_HIP")
+        mid = 0.5 * (_offset_filled(t, r, left) + _offset_filled(t, left, r))
+        if trajectories.has("R_SHO") and trajectories.has("L_SHO"):
+            rs, ls = trajectories.marker("R_SHO"), trajectories.marker("L_SHO")
+            sho = 0.5 * (_offset_filled(t, rs, ls) + _offset_filled(t, ls, rs))
+            mid = _offset_filled(t, mid, sho)
+        return mid
     names = [n for n in ("R_HIP", "L_HIP") if trajectories.has(n)]
     cols = [trajectories.index(n) for n in names] or list(range(len(trajectories.marker_names)))
     pts = trajectories.xyz_mm[:, cols]

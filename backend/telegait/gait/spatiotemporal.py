@@ -75,6 +75,11 @@ def _one(times: NDArray[np.float64], lo: float, hi: float) -> float | None:
     return float(sel[0]) if sel.size == 1 else None
 
 
+def _last(times: NDArray[np.float64], lo: float, hi: float) -> float | None:
+    sel = times[(times > lo) & (times < hi)]
+    return float(sel[-1]) if sel.size else None
+
+
 def _crossing_s(t_s: NDArray[np.float64], y: NDArray[np.float64], lo: float, hi: float) -> float:
     """First upward zero crossing of y in (lo, hi), linearly interpolated; nan if none."""
     sel = np.flatnonzero((t_s >= lo) & (t_s <= hi))
@@ -126,7 +131,8 @@ def build_strides(
     opp_hs = np.array([c.hs_s for c in opp_contacts])
     for c0, c1 in pairwise(contacts):
         s = Stride(side, pass_index, c0.hs_s, c1.hs_s)
-        s.to_s = _one(to_s, c0.hs_s, c1.hs_s)
+        # A toe plateau may break up during the roll; the foot leaves at the last one's end.
+        s.to_s = _last(to_s, c0.hs_s, c1.hs_s)
         s.opp_to_s = _one(opp_to_s, c0.hs_s, c1.hs_s)
         s.opp_hs_s = _one(opp_hs, c0.hs_s, c1.hs_s)
         v: dict[str, float | None] = dict.fromkeys(
@@ -149,16 +155,23 @@ def build_strides(
         T = c1.hs_s - c0.hs_s
         v["stride_time_s"] = T
         if s.to_s is None:
-            s.reasons.append("no single toe off of this foot between its heel strikes")
+            s.reasons.append("no toe off of this foot between its heel strikes")
         else:
             v["stance_s"] = s.to_s - c0.hs_s
             v["swing_s"] = c1.hs_s - s.to_s
             v["stance_pct"] = 100.0 * v["stance_s"] / T
             v["swing_pct"] = 100.0 * v["swing_s"] / T
+        # The other foot's events give only double support and the phases: without them the
+        # stride's own values stand, and the missing ones say why.
         if s.opp_to_s is None or s.opp_hs_s is None or s.to_s is None:
-            s.reasons.append("the other foot's toe off or heel strike is missing in this stride")
+            s.phase_notes.append(
+                "the other foot's toe off or heel strike is missing in this "
+                "stride: no double support or phases"
+            )
         elif not (s.opp_to_s < s.opp_hs_s < s.to_s):
-            s.reasons.append("events out of order (expected OT < OI < TO)")
+            s.phase_notes.append(
+                "events out of order (expected OT < OI < TO): no double support or phases"
+            )
         else:
             ids, tds = s.opp_to_s - c0.hs_s, s.to_s - s.opp_hs_s
             v["initial_double_support_s"], v["terminal_double_support_s"] = ids, tds
