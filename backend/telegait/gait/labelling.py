@@ -1,30 +1,37 @@
 """Paper Alg. 5: naming the detected markers of each frame with the subject model.
 
-Our reading (docs/labelling.md). Per frame, in the ground coordinates ``(a, d, h)`` of
-:class:`telegait.gait.model.Ground`:
+Our reading (docs/labelling.md). A detection's viewing ray is precise (the image centroid is
+sub-pixel) while its depth is not: a far-side marker seen between the legs often gets the near
+leg's depth (Alg. 3 takes the nearest surface around the marker's hole). So the labels are
+tracked **in the image**: every detection is put on the ray's intersection with a vertical
+reference plane through the walking line, giving image coordinates ``(a, h)`` in mm (along the
+line, height), independent of the measured depth. Per frame:
 
-1. **Prediction** (step 1): every label has a constant-velocity Kalman filter
-   (:mod:`telegait.gait.labelling_kalman`); a label hidden for more than
-   ``max_predict_frames`` keeps no prediction and is re-acquired from the model alone.
-2. **Model prior** (steps 4-10): the label's standing height (SHO, HIP, KNEE narrow bands; the
-   foot markers below the knee), its side from depth (the near side, nearer the camera,
-   follows from the facing: it changes at each turn) at the model's lateral offset from the
-   tracked body midline, and its distance along the line from the body centre.
-3. **Assignment**: the squared standardised distances to prediction and prior form a cost
-   matrix solved by ``scipy.optimize.linear_sum_assignment``, a label left unassigned costing
-   ``gate_sigma^2`` per term (the detection is further than ``gate_sigma`` SD on average).
-4. **Geometry check** (steps 6, 8-10): every labelled pair of a segment whose distance
-   disagrees with the model's (``segment_tolerance_mm`` / ``_frac``) loses the label that
-   fitted worse; a foot whose heel is not behind its toe along the facing is dropped.
-   A label is left missing rather than guessed.
-5. The body midline, velocity and facing are updated from the labelled upper markers; the
-   facing flips when the body walks the other way (> 0.25 m/s for 0.3 s).
+1. **Prediction** (step 1): a constant-velocity Kalman filter per label in ``(a, h)``
+   (:mod:`telegait.gait.labelling_kalman`), with a process noise per body part (the swing foot
+   accelerates most). A label hidden longer than ``max_predict_frames`` loses its track.
+2. **Assignment**: the tracked labels and the detections form a cost matrix of squared
+   Mahalanobis distances (plus, for the near side, the measured depth against the model's:
+   near-side depth is reliable), solved with ``scipy.optimize.linear_sum_assignment``, a label
+   costing ``gate_sigma^2`` when left unassigned.
+3. **Geometry check** (steps 6, 8-10): each side's labelled pairs are placed in 3D on the
+   label's own sagittal plane (body midline depth +- the model's lateral offset) and checked
+   against the model's segment lengths (``W3*``-``W9*``); the worse-fitting label of an
+   inconsistent pair is dropped. Vertical order SHO > HIP > KNEE > foot. On each foot the TOE
+   is ahead of the HEEL along the direction of progression: a swapped pair is renamed.
+4. **Re-acquisition**: a label without a track is taken only from a detection consistent with
+   the model: its standing height band (SHO, HIP), and its segment lengths to the labelled
+   markers of its side (a far SHO/HIP is also checked against the near one's position, the
+   pelvis and shoulders being rigid enough). A lone blob with no labelled neighbour is never
+   taken; a label is left missing rather than guessed.
+5. The body midline (along the line, and in depth from the near side's upper markers), its
+   velocity and the facing are updated; the facing (and so the near side) flips when the
+   body walks the other way for ``_TURN_HOLD_S`` (a turn).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from itertools import permutations
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,7 +40,6 @@ from scipy.optimize import linear_sum_assignment
 from telegait.gait import labelling_kalman as kf
 from telegait.gait.model import (
     BASES,
-    FOOT,
     MARKER_NAMES,
     SEGMENTS,
     Ground,
@@ -46,31 +52,38 @@ from telegait.params import LabellingParams
 _N = len(MARKER_NAMES)
 _SIDE = np.array([n[0] for n in MARKER_NAMES])
 _BASE = [n[2:] for n in MARKER_NAMES]
-# Prior SDs (mm) per base: height, lateral (depth), along the line from the body centre.
-_HEIGHT_SD = {"SHO": 45.0, "HIP": 45.0, "KNEE": 70.0}
-_LATERAL_SD = {"SHO": 60.0, "HIP": 60.0, "KNEE": 60.0, "ANKLE": 50.0, "HEEL": 50.0, "TOE": 50.0}
-_ALONG_SD = {"SHO": 150.0, "HIP": 150.0, "KNEE": 250.0, "ANKLE": 400.0, "HEEL": 400.0, "TOE": 450.0}
+_IDX = {n: i for i, n in enumerate(MARKER_NAMES)}
+# White-noise acceleration per body part, mm/s^2 (the swing foot: 20-60 m/s^2).
+_ACCEL = {"SHO": 4000.0, "HIP": 4000.0, "KNEE": 12000.0, "ANKLE": 25000.0, "HEEL": 30000.0}
+_ACCEL["TOE"] = 30000.0
+_NEAR_DEPTH_SD_MM = 60.0
+_NEAR_DEPTH_CAP = 9.0
+_UPPER_HEIGHT_BAND_MM = 110.0
+_UPPER_ALONG_MM = 180.0  # far SHO/HIP from the near one, along the line
 _FOOT_CEILING_BELOW_KNEE_MM = 150.0
-_TURN_SPEED_MM_S = 250.0
 _TURN_HOLD_S = 0.3
-_PRIOR_WEIGHT_TRACKED = 0.25
+_WALK_SPEED_MM_S = 250.0
+_ROTATION_MM = 110.0
 
 
 @dataclass
 class LabelState:
     """What one frame hands to the next (Kalman tracks, body midline and facing)."""
 
-    pos: NDArray[np.float64]
+    pos: NDArray[np.float64]  # (12, 2) image coordinates (a, h), mm
     vel: NDArray[np.float64]
-    cov: NDArray[np.float64]
-    age: NDArray[np.int64]
-    centre: NDArray[np.float64]  # (a, d) of the body midline
-    centre_vel: NDArray[np.float64]
+    cov: NDArray[np.float64]  # (12, 2, 2)
+    age: NDArray[np.int64]  # frames since last labelled
+    centre_a: float
+    centre_d: float
+    centre_vel: float
     facing: float
     t_s: float
-    reverse_s: float = 0.0
+    turning: bool = False
+    pass_speed: float = 0.0  # fastest body speed of the current pass, mm/s
+    hold_s: float = 0.0
+    reinit: bool = False
     n_frames: int = 0
-    history: list[int] = field(default_factory=list)
 
 
 class MarkerLabeller:
@@ -96,42 +109,71 @@ class MarkerLabeller:
         self.state: LabelState | None = None
         self._height = np.array([model.marker_height_mm[b] for b in _BASE])
         self._lateral = np.array([model.lateral_offset_mm[b] for b in _BASE])
-        self._knee_h = model.marker_height_mm["KNEE"]
+        self._accel = np.array([_ACCEL[b] for b in _BASE])
+        self._ref_d = 0.0
 
+    # -- coordinates -------------------------------------------------------------------------
+    def _rays(self, xyz: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Image coordinates (K, 2) on the reference plane and measured depth (K,)."""
+        g = self.ground
+        depth = xyz @ g.depth_direction
+        with np.errstate(invalid="ignore", divide="ignore"):
+            on_plane = xyz * (self._ref_d / depth)[:, None]
+        ah = np.column_stack(
+            [on_plane @ g.line_direction, on_plane @ g.floor_normal + g.floor_offset_mm]
+        )
+        return ah, depth
+
+    def _plane_points(
+        self, xyz: NDArray[np.float64], depth: NDArray[np.float64], plane_d: float
+    ) -> NDArray[np.float64]:
+        """Ground coordinates (K, 3) of the detections moved along their rays to depth plane_d."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            p = xyz * (plane_d / depth)[:, None]
+        return self.ground.coordinates(p)
+
+    def _label_depth(self, centre_d: float, facing: float) -> NDArray[np.float64]:
+        near = near_side(self.ground, facing)
+        return centre_d + np.where(_SIDE == near, -1.0, 1.0) * self._lateral
+
+    # -- start -------------------------------------------------------------------------------
     def start(self, xyz_mm: NDArray[np.float64], labels: StaticLabels, t_s: float) -> None:
         """Start the tracks from a frame labelled by :func:`label_static_frame`."""
-        adh = self.ground.coordinates(np.asarray(xyz_mm, dtype=np.float64).reshape(-1, 3))
-        pos = np.full((_N, 3), np.nan)
-        age = np.full(_N, 10**6, np.int64)
-        for m, name in enumerate(MARKER_NAMES):
-            i = labels.index[name]
-            if i >= 0:
-                pos[m], age[m] = adh[i], 0
+        xyz = np.asarray(xyz_mm, dtype=np.float64).reshape(-1, 3)
+        g = self.ground
         near = labels.near_side
-        upper = [m for m in range(_N) if _BASE[m] in ("SHO", "HIP") and age[m] == 0]
-        centre = self._centre_from(pos, upper, near)
+        idx = np.array([labels.index[n] for n in MARKER_NAMES])
+        depth = xyz @ g.depth_direction
+        est = [
+            depth[idx[m]] + self._lateral[m]
+            for m in range(_N)
+            if idx[m] >= 0 and _SIDE[m] == near and _BASE[m] in ("SHO", "HIP", "KNEE")
+        ]
+        centre_d = float(np.median(est)) if est else float(np.nanmedian(depth))
+        self._ref_d = (
+            float(g.line_point_mm @ g.depth_direction) if g.line_point_mm is not None else centre_d
+        )
+        ah, _ = self._rays(xyz)
+        pos = np.zeros((_N, 2))
+        age = np.full(_N, 10**6, np.int64)
+        ok = idx >= 0
+        pos[ok] = ah[idx[ok]]
+        age[ok] = 0
+        upper = [m for m in range(_N) if ok[m] and _BASE[m] in ("SHO", "HIP")]
+        centre_a = float(np.median(pos[upper, 0])) if upper else float(np.median(pos[ok, 0]))
         self.state = LabelState(
-            pos=np.nan_to_num(pos),
-            vel=np.zeros((_N, 3)),
-            cov=kf.initial_covariance(_N, self.params.measurement_sd_mm, 300.0),
+            pos=pos,
+            vel=np.zeros((_N, 2)),
+            cov=kf.initial_covariance(_N, self.params.image_sd_mm, 100.0),
             age=age,
-            centre=centre,
-            centre_vel=np.zeros(2),
+            centre_a=centre_a,
+            centre_d=centre_d,
+            centre_vel=0.0,
             facing=labels.facing,
             t_s=t_s,
         )
 
-    def _expected_depth_sign(self, facing: float) -> NDArray[np.float64]:
-        near = near_side(self.ground, facing)
-        return np.where(_SIDE == near, -1.0, 1.0)
-
-    def _centre_from(
-        self, adh: NDArray[np.float64], members: list[int], near: str
-    ) -> NDArray[np.float64]:
-        sign = np.where(_SIDE == near, -1.0, 1.0)
-        est = [(adh[m, 0], adh[m, 1] - sign[m] * self._lateral[m]) for m in members]
-        return np.median(np.array(est), axis=0) if est else np.full(2, np.nan)
-
+    # -- one frame ---------------------------------------------------------------------------
     def push(self, xyz_mm: NDArray[np.float64], t_s: float) -> NDArray[np.int64]:
         """Label one frame.
 
@@ -152,198 +194,311 @@ class MarkerLabeller:
             raise RuntimeError("MarkerLabeller.start must be called with a labelled frame first")
         p = self.params
         xyz = np.asarray(xyz_mm, dtype=np.float64).reshape(-1, 3)
+        ah, depth = self._rays(xyz)
         adh = self.ground.coordinates(xyz)
-        valid = np.all(np.isfinite(adh), axis=1) & self.ground.in_corridor(adh)
-        cand = np.flatnonzero(valid)
+        valid = np.all(np.isfinite(ah), axis=1) & np.isfinite(depth) & (depth > 0)
+        valid &= self.ground.in_corridor(adh) | ~np.isfinite(adh[:, 1])
         dt = max(t_s - st.t_s, 1e-3)
-        pos, vel, cov = kf.predict(st.pos, st.vel, st.cov, dt, p.acceleration_sd_mm_s2)
-        centre = st.centre + st.centre_vel * dt
-        sign = self._expected_depth_sign(st.facing)
+        pos, vel, cov = st.pos.copy(), st.vel.copy(), st.cov.copy()
+        for m in range(_N):
+            pos[m : m + 1], vel[m : m + 1], cov[m : m + 1] = kf.predict(
+                pos[m : m + 1], vel[m : m + 1], cov[m : m + 1], dt, self._accel[m]
+            )
+        turning = st.turning
+        near = near_side(self.ground, st.facing)
+        label_d = self._label_depth(st.centre_d, st.facing)
+        fwd = np.sign(np.cos(st.facing))
         out = np.full(_N, -1, np.int64)
-        cost_used = np.zeros(_N)
+        cand = np.flatnonzero(valid)
+        tracked = st.age <= p.max_predict_frames
+        cost = np.full((_N, len(xyz)), np.inf)
         if cand.size:
-            q = adh[cand]  # (K, 3)
-            cost, n_terms = self._costs(q, pos, cov, st.age, centre, sign)
-            # A label without a prediction is re-acquired only on a close fit to the model.
-            gate = np.where(st.age <= p.max_predict_frames, p.gate_sigma, 0.6 * p.gate_sigma)
-            miss = gate**2 * n_terms
-            big = np.concatenate([cost, np.where(np.eye(_N, dtype=bool), miss[:, None], 1e12)], 1)
+            q = ah[cand]
+            for m in np.flatnonzero(tracked):
+                var = cov[m, 0, 0] + p.image_sd_mm**2
+                c = np.sum((q - pos[m]) ** 2, axis=1) / var
+                if not turning and (_SIDE[m] == near or _BASE[m] in ("SHO", "HIP")):
+                    dd = (depth[cand] - label_d[m]) / _NEAR_DEPTH_SD_MM
+                    cap = np.inf if _BASE[m] in ("SHO", "HIP") else _NEAR_DEPTH_CAP
+                    c = c + np.minimum(dd**2, cap)
+                cost[m, cand] = c
+            miss = p.gate_sigma**2
+            sub = cost[:, cand]
+            big = np.concatenate(
+                [np.where(np.isfinite(sub), sub, 1e9), np.where(np.eye(_N) > 0, miss, 1e9)], 1
+            )
             rows, cols = linear_sum_assignment(big)
             for r, c in zip(rows, cols, strict=True):
-                if c < cand.size and cost[r, c] < miss[r]:
+                if c < cand.size and sub[r, c] < miss:
                     out[r] = cand[c]
-            col_of = {int(k): j for j, k in enumerate(cand)}
-            self._fix_feet(out, adh, cost, col_of, n_terms, st.facing)
-            for r in np.flatnonzero(out >= 0):
-                cost_used[r] = cost[r, col_of[int(out[r])]] / n_terms[r]
-            self._check_geometry(out, adh, cost_used, st.facing)
+        if not turning:
+            self._fix_upper_sides(out, depth, st.centre_d, near)
+        pts = np.stack([self._plane_points(xyz, depth, float(d)) for d in label_d])
+        self._repair_feet(out, pts, fwd, turning)
+        self._check_geometry(out, pts, cost, fwd, turning)
+        restart = np.zeros(_N, bool)
+        if st.reinit:
+            # A new pass: the tracks that came through the turn are dropped and every label
+            # is named afresh from the model (near side first).
+            fresh = np.full(_N, -1, np.int64)
+            self._reacquire(fresh, pts, depth, valid, label_d, near, fwd, False, every=True)
+            restart[:] = True
+            out[:] = fresh
+        self._reacquire(out, pts, depth, valid, label_d, near, fwd, turning)
         # Kalman update of the labelled markers, restart of re-acquired ones.
         seen = out >= 0
-        z = adh[out[seen]] if seen.any() else np.zeros((0, 3))
-        fresh = seen & (st.age <= p.max_predict_frames)
-        new = seen & ~fresh
-        if fresh.any():
-            sel = np.flatnonzero(fresh)
-            zi = adh[out[sel]]
-            pos[sel], vel[sel], cov[sel] = kf.update(
-                pos[sel], vel[sel], cov[sel], zi, p.measurement_sd_mm
-            )
-        if new.any():
-            sel = np.flatnonzero(new)
-            pos[sel] = adh[out[sel]]
-            vel[sel] = 0.0
-            vel[sel, 0] = st.centre_vel[0]
-            cov[sel] = kf.initial_covariance(sel.size, p.measurement_sd_mm, 600.0)
-        del z
+        for m in np.flatnonzero(seen):
+            z = ah[out[m] : out[m] + 1]
+            if st.age[m] <= p.max_predict_frames and not restart[m]:
+                pos[m : m + 1], vel[m : m + 1], cov[m : m + 1] = kf.update(
+                    pos[m : m + 1], vel[m : m + 1], cov[m : m + 1], z, p.image_sd_mm
+                )
+            else:
+                pos[m] = z[0]
+                vel[m] = (st.centre_vel, 0.0)
+                cov[m] = kf.initial_covariance(1, p.image_sd_mm, 1500.0)[0]
         age = np.where(seen, 0, st.age + 1)
-        near = near_side(self.ground, st.facing)
-        upper = [m for m in range(_N) if seen[m] and _BASE[m] in ("SHO", "HIP")]
-        measured = self._centre_from(adh[np.maximum(out, 0)], upper, near)
-        if np.all(np.isfinite(measured)):
-            new_vel = (measured - st.centre) / dt
-            centre_vel = 0.8 * st.centre_vel + 0.2 * new_vel
-            centre = 0.5 * centre + 0.5 * measured
+        self.state = self._update_body(st, out, ah, depth, pos, vel, cov, age, t_s, dt, near)
+        return out
+
+    def _update_body(
+        self,
+        st: LabelState,
+        out: NDArray[np.int64],
+        ah: NDArray[np.float64],
+        depth: NDArray[np.float64],
+        pos: NDArray[np.float64],
+        vel: NDArray[np.float64],
+        cov: NDArray[np.float64],
+        age: NDArray[np.int64],
+        t_s: float,
+        dt: float,
+        near: str,
+    ) -> LabelState:
+        upper = [m for m in range(_N) if out[m] >= 0 and _BASE[m] in ("SHO", "HIP")]
+        centre_a, centre_vel = st.centre_a + st.centre_vel * dt, st.centre_vel
+        if upper:
+            measured = float(np.median(ah[out[upper], 0]))
+            centre_vel = 0.85 * st.centre_vel + 0.15 * (measured - st.centre_a) / dt
+            centre_a = measured
+        near_upper = [m for m in upper if _SIDE[m] == near]
+        centre_d = st.centre_d
+        rotating = False
+        if near_upper and not st.turning:
+            dev = depth[out[near_upper]] + self._lateral[near_upper] - st.centre_d
+            rotating = bool(np.median(np.abs(dev)) > _ROTATION_MM)
+            if not rotating and abs(centre_vel) > _WALK_SPEED_MM_S:
+                centre_d = 0.9 * st.centre_d + 0.1 * float(np.median(dev + st.centre_d))
+        facing, turning, hold_s = st.facing, st.turning, st.hold_s
+        pass_speed, reinit = st.pass_speed, False
+        speed = abs(centre_vel)
+        if not turning:
+            pass_speed = max(pass_speed, speed)
+            slow = pass_speed > 2 * _WALK_SPEED_MM_S and speed < 0.4 * pass_speed
+            if slow or rotating:
+                turning, hold_s = True, 0.0
         else:
-            centre_vel = st.centre_vel
-        facing, reverse_s = st.facing, st.reverse_s
-        fwd = np.cos(facing)
-        if centre_vel[0] * fwd < -_TURN_SPEED_MM_S:
-            reverse_s += dt
-            if reverse_s >= _TURN_HOLD_S:
-                facing, reverse_s = (np.pi if fwd > 0 else 0.0), 0.0
-        else:
-            reverse_s = 0.0
-        self.state = LabelState(
+            # Walking straight again once the body moves steadily for _TURN_HOLD_S.
+            # hold_s is signed: time spent moving steadily in one direction along the line.
+            if speed > max(_WALK_SPEED_MM_S, 0.5 * pass_speed):
+                step = float(np.sign(centre_vel)) * dt
+                hold_s = hold_s + step if hold_s * step >= 0 else step
+            else:
+                hold_s = 0.0
+            if abs(hold_s) >= _TURN_HOLD_S:
+                facing = 0.0 if hold_s > 0 else np.pi
+                turning, pass_speed, reinit = False, speed, True
+        return LabelState(
             pos=pos,
             vel=vel,
             cov=cov,
             age=age,
-            centre=centre,
+            centre_a=centre_a,
+            centre_d=centre_d,
             centre_vel=centre_vel,
             facing=facing,
             t_s=t_s,
-            reverse_s=reverse_s,
+            turning=turning,
+            pass_speed=pass_speed,
+            hold_s=hold_s,
+            reinit=reinit,
             n_frames=st.n_frames + 1,
         )
-        return out
 
-    def _costs(
-        self,
-        q: NDArray[np.float64],
-        pos: NDArray[np.float64],
-        cov: NDArray[np.float64],
-        age: NDArray[np.int64],
-        centre: NDArray[np.float64],
-        sign: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Cost (12, K) and the number of standardised terms per label."""
-        p = self.params
-        n_labels = _N
-        cost = np.zeros((n_labels, q.shape[0]))
-        n_terms = np.zeros(n_labels)
-        tracked = age <= p.max_predict_frames
-        for m in range(n_labels):
-            b = _BASE[m]
-            w = _PRIOR_WEIGHT_TRACKED if tracked[m] else 1.0
-            if b in _HEIGHT_SD:
-                prior = ((q[:, 2] - self._height[m]) / _HEIGHT_SD[b]) ** 2
-            else:
-                ceiling = self._knee_h - _FOOT_CEILING_BELOW_KNEE_MM
-                prior = (np.maximum(q[:, 2] - ceiling, 0.0) / 30.0) ** 2
-            exp_d = centre[1] + sign[m] * self._lateral[m]
-            prior = prior + ((q[:, 1] - exp_d) / _LATERAL_SD[b]) ** 2
-            prior = prior + ((q[:, 0] - centre[0]) / _ALONG_SD[b]) ** 2
-            cost[m] = w * prior
-            n_terms[m] = 3 * w
-            if tracked[m]:
-                var = cov[m, 0, 0] + p.measurement_sd_mm**2
-                cost[m] += np.sum((q - pos[m]) ** 2, axis=1) / var
-                n_terms[m] += 3
-        return cost, n_terms
+    # -- geometry ----------------------------------------------------------------------------
+    def _tol(self, a: str, b: str) -> float:
+        length = self.model.segment(a, b)
+        return max(self.params.segment_tolerance_mm, self.params.segment_tolerance_frac * length)
 
-    def _fix_feet(
+    def _seg_err(self, pts: NDArray[np.float64], s: str, i: int, j: int, a: str, b: str) -> float:
+        """Segment-length error of detections i, j as bases a, b of side s, in tolerances."""
+        d = float(np.linalg.norm(pts[_IDX[f"{s}_{a}"], i] - pts[_IDX[f"{s}_{b}"], j]))
+        return abs(d - self.model.segment(a, b)) / self._tol(a, b)
+
+    def _fix_upper_sides(
+        self, out: NDArray[np.int64], depth: NDArray[np.float64], centre_d: float, near: str
+    ) -> None:
+        """SHO and HIP: the near side's marker is nearer the camera than the midline (their
+        lateral offsets, ~200 mm, exceed Alg. 3's depth errors); rename a pair that is not."""
+        far = "L" if near == "R" else "R"
+        for b in ("SHO", "HIP"):
+            i_near, i_far = _IDX[f"{near}_{b}"], _IDX[f"{far}_{b}"]
+            dets = [int(out[i]) for i in (i_near, i_far) if out[i] >= 0]
+            if not dets:
+                continue
+            dets.sort(key=lambda k: depth[k])
+            out[i_near] = out[i_far] = -1
+            for k in dets:
+                i = i_near if depth[k] < centre_d else i_far
+                if out[i] < 0:
+                    out[i] = k
+
+    def _repair_feet(
         self,
         out: NDArray[np.int64],
-        adh: NDArray[np.float64],
-        cost: NDArray[np.float64],
-        col_of: dict[int, int],
-        n_terms: NDArray[np.float64],
-        facing: float,
+        pts: NDArray[np.float64],
+        fwd: float,
+        turning: bool,
     ) -> None:
-        """Steps 8-10: re-name each foot's detections by the triangle foot model.
-
-        The detections given to a foot's three labels are re-assigned by trying every
-        naming: the cost is the squared segment-length errors (in tolerances), a penalty
-        when the rear marker along the facing is not the heel (or, without the heel, the
-        ankle), and a small share of the per-label assignment costs.
-        """
-        fwd = np.cos(facing)
-        for side in ("R", "L"):
-            idx = [MARKER_NAMES.index(f"{side}_{b}") for b in FOOT]
-            dets = [int(out[m]) for m in idx if out[m] >= 0]
-            if len(dets) < 2:
-                continue
-            best, best_cost = None, np.inf
-            for perm in permutations([*dets, -1, -1, -1][:3] if len(dets) == 2 else dets, 3):
-                names = dict(zip(FOOT, perm, strict=True))
-                if sum(v >= 0 for v in names.values()) != len(dets):
-                    continue
-                c = 0.0
-                for a, b in (("ANKLE", "HEEL"), ("ANKLE", "TOE"), ("HEEL", "TOE")):
-                    ia, ib = names[a], names[b]
-                    if ia < 0 or ib < 0:
-                        continue
-                    length = self.model.segment(a, b)
-                    tol = max(
-                        self.params.segment_tolerance_mm,
-                        self.params.segment_tolerance_frac * length,
-                    )
-                    c += ((np.linalg.norm(adh[ia] - adh[ib]) - length) / tol) ** 2
-                    if (adh[ib, 0] - adh[ia, 0]) * fwd < 0 and (a, b) != ("ANKLE", "HEEL"):
-                        c += 25.0  # ANKLE behind TOE, HEEL behind TOE
-                    if (a, b) == ("ANKLE", "HEEL") and (adh[ia, 0] - adh[ib, 0]) * fwd < 0:
-                        c += 25.0  # HEEL behind ANKLE
-                for m, b in zip(idx, FOOT, strict=True):
-                    if names[b] >= 0:
-                        c += 0.2 * cost[m, col_of[names[b]]] / n_terms[m]
-                if c < best_cost:
-                    best, best_cost = names, c
-            if best is not None:
-                for m, b in zip(idx, FOOT, strict=True):
-                    out[m] = best[b]
+        """Steps 8-10: the TOE is ahead of the HEEL along the progression; swap a swapped pair."""
+        if turning:
+            return
+        for s in "RL":
+            ih, it = _IDX[f"{s}_HEEL"], _IDX[f"{s}_TOE"]
+            if out[ih] >= 0 and out[it] >= 0:
+                if (pts[it, out[it], 0] - pts[ih, out[ih], 0]) * fwd < 0:
+                    out[ih], out[it] = out[it], out[ih]
 
     def _check_geometry(
         self,
         out: NDArray[np.int64],
-        adh: NDArray[np.float64],
+        pts: NDArray[np.float64],
         cost: NDArray[np.float64],
-        facing: float,
+        fwd: float,
+        turning: bool,
     ) -> None:
-        p = self.params
-        for side in ("R", "L"):
-            idx = {b: MARKER_NAMES.index(f"{side}_{b}") for b in BASES}
-            changed = True
-            while changed:
-                changed = False
+        """Drop the worse label of each pair off its segment length or out of vertical order."""
+        for s in "RL":
+            idx = {b: _IDX[f"{s}_{b}"] for b in BASES}
+            while True:
                 worst = None
                 for a, b in SEGMENTS:
                     ia, ib = idx[a], idx[b]
                     if out[ia] < 0 or out[ib] < 0:
                         continue
-                    length = self.model.segment(a, b)
-                    tol = max(p.segment_tolerance_mm, p.segment_tolerance_frac * length)
-                    err = abs(np.linalg.norm(adh[out[ia]] - adh[out[ib]]) - length)
-                    if err > tol and (worst is None or err > worst[0]):
-                        worst = (err, ia if cost[ia] >= cost[ib] else ib)
-                if worst is not None:
-                    out[worst[1]] = -1
-                    changed = True
+                    err = self._seg_err(pts, s, out[ia], out[ib], a, b)
+                    if err > 1.0 and (worst is None or err > worst[0]):
+                        ca, cb = cost[ia, out[ia]], cost[ib, out[ib]]
+                        worst = (err, ia if ca >= cb else ib)
+                for hi, lo in (("SHO", "HIP"), ("HIP", "KNEE"), ("KNEE", "ANKLE")):
+                    ia, ib = idx[hi], idx[lo]
+                    if out[ia] >= 0 and out[ib] >= 0:
+                        if pts[ia, out[ia], 2] < pts[ib, out[ib], 2]:
+                            ca, cb = cost[ia, out[ia]], cost[ib, out[ib]]
+                            worst = (np.inf, ia if ca >= cb else ib)
+                if worst is None:
+                    break
+                out[worst[1]] = -1
             ih, it = idx["HEEL"], idx["TOE"]
-            if out[ih] >= 0 and out[it] >= 0:
-                ahead = (adh[out[it], 0] - adh[out[ih], 0]) * np.cos(facing)
-                if ahead < 0:
-                    for b in FOOT:
-                        out[idx[b]] = -1
+            if not turning and out[ih] >= 0 and out[it] >= 0:
+                if (pts[it, out[it], 0] - pts[ih, out[ih], 0]) * fwd < 0:
+                    out[ih] = out[it] = -1
+
+    def _reacquire(
+        self,
+        out: NDArray[np.int64],
+        pts: NDArray[np.float64],
+        depth: NDArray[np.float64],
+        valid: NDArray[np.bool_],
+        label_d: NDArray[np.float64],
+        near: str,
+        fwd: float,
+        turning: bool,
+        every: bool = False,
+    ) -> None:
+        """Steps 4-10 for labels without a track: only detections that fit the model."""
+        st = self.state
+        assert st is not None
+        far = "L" if near == "R" else "R"
+        free = valid.copy()
+        free[out[out >= 0]] = False
+        knee_h = self.model.marker_height_mm["KNEE"]
+        for s in (near, far):
+            o_side = "L" if s == "R" else "R"
+            for b in BASES:
+                m = _IDX[f"{s}_{b}"]
+                if out[m] >= 0 or (st.age[m] <= self.params.max_predict_frames and not every):
+                    continue
+                pool = free.copy()
+                if s == near and not turning:
+                    # A near-side marker is nearly always visible and its depth is reliable:
+                    # it may take back a detection a far-side label holds.
+                    held = [int(out[i]) for i in range(_N) if _SIDE[i] == far and out[i] >= 0]
+                    pool[held] = True
+                ks = np.flatnonzero(pool)
+                if ks.size == 0:
+                    continue
+                p = pts[m, ks]
+                score = np.zeros(ks.size)
+                ok = np.ones(ks.size, bool)
+                n_checks = 0
+                if b in ("SHO", "HIP"):
+                    dh = np.abs(p[:, 2] - self._height[m])
+                    ok &= dh < _UPPER_HEIGHT_BAND_MM
+                    score += (dh / _UPPER_HEIGHT_BAND_MM) ** 2
+                    other = _IDX[f"{o_side}_{b}"]
+                    if out[other] >= 0:
+                        da = np.abs(p[:, 0] - pts[other, out[other], 0])
+                        ok &= da < _UPPER_ALONG_MM
+                        score += (da / _UPPER_ALONG_MM) ** 2
+                        n_checks += 1
+                    elif s == near and not turning:
+                        # Near side: its depth is reliable, the body centre is known.
+                        ok &= np.abs(p[:, 0] - st.centre_a) < 2 * _UPPER_ALONG_MM
+                        n_checks += 1
+                    if not turning:
+                        # Far SHO/HIP lie behind the midline even with a 150 mm depth error.
+                        behind = depth[ks] > st.centre_d
+                        ok &= behind if s == far else ~behind
+                elif b == "KNEE":
+                    ok &= np.abs(p[:, 2] - self._height[m]) < 200.0
+                    hip, o_hip = _IDX[f"{s}_HIP"], _IDX[f"{o_side}_HIP"]
+                    if out[hip] < 0 and out[o_hip] >= 0:
+                        # The pelvis is rigid: this side's hip at the other hip's (a, h).
+                        virt = pts[o_hip, out[o_hip]].copy()
+                        virt[1] = label_d[hip]
+                        length = self.model.segment("HIP", "KNEE")
+                        err = np.abs(np.linalg.norm(p - virt, axis=1) - length)
+                        err /= 2.0 * self._tol("HIP", "KNEE")
+                        ok &= err < 1.0
+                        score += err**2
+                        n_checks += 1
+                else:
+                    ok &= p[:, 2] < knee_h - _FOOT_CEILING_BELOW_KNEE_MM
+                if s == near and not turning:
+                    ok &= np.abs(depth[ks] - label_d[m]) < 2 * _NEAR_DEPTH_SD_MM
+                for a2, b2 in SEGMENTS:
+                    if b not in (a2, b2):
+                        continue
+                    nb_base = b2 if a2 == b else a2
+                    nb = _IDX[f"{s}_{nb_base}"]
+                    if out[nb] < 0:
+                        continue
+                    err = np.array([self._seg_err(pts, s, k, out[nb], b, nb_base) for k in ks])
+                    ok &= err < 1.0
+                    score += err**2
+                    n_checks += 1
+                if not turning and b in ("HEEL", "TOE"):
+                    o = _IDX[f"{s}_{'TOE' if b == 'HEEL' else 'HEEL'}"]
+                    if out[o] >= 0:
+                        ahead = (pts[o, out[o], 0] - p[:, 0]) * fwd
+                        ok &= ahead > 0 if b == "HEEL" else ahead < 0
+                if n_checks == 0 or not ok.any():
+                    continue
+                k = int(ks[ok][np.argmin(score[ok])])
+                out[out == k] = -1
+                out[m] = k
+                free[k] = False
 
 
 def label_frames(
@@ -353,21 +508,19 @@ def label_frames(
     ground: Ground,
     start: StaticLabels,
     params: LabellingParams | None = None,
-) -> NDArray[np.float64]:
-    """Batch Alg. 5: labelled positions (F, 12, 3) in camera space, NaN = not labelled.
+) -> NDArray[np.int64]:
+    """Batch Alg. 5: detection index (F, 12) per label, -1 = not labelled.
 
     ``start`` labels ``frames_xyz_mm[0]`` (e.g. from :func:`label_static_frame`); the other
     frames are labelled with :class:`MarkerLabeller`.
     """
     lab = MarkerLabeller(model, ground, params)
-    out = np.full((len(frames_xyz_mm), _N, 3), np.nan)
+    out = np.full((len(frames_xyz_mm), _N), -1, np.int64)
     for f, xyz in enumerate(frames_xyz_mm):
         xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
         if f == 0:
             lab.start(xyz, start, float(t_s[0]))
-            idx = np.array([start.index[n] for n in MARKER_NAMES])
+            out[f] = [start.index[n] for n in MARKER_NAMES]
         else:
-            idx = lab.push(xyz, float(t_s[f]))
-        ok = idx >= 0
-        out[f, ok] = xyz[idx[ok]]
+            out[f] = lab.push(xyz, float(t_s[f]))
     return out

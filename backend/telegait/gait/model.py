@@ -194,8 +194,9 @@ class SubjectModel(BaseModel):
     notes: list[str] = Field(default_factory=list)
 
     def segment(self, a: str, b: str) -> float:
-        """Model distance between markers of bases ``a`` and ``b`` of one side, mm."""
-        return self.segment_length_mm[f"{a}-{b}"]
+        """Model distance between markers of bases ``a`` and ``b`` of one side, mm (any order)."""
+        key = f"{a}-{b}"
+        return self.segment_length_mm[key if key in self.segment_length_mm else f"{b}-{a}"]
 
     def with_measurements(
         self, *, subject_height_mm: float | None = None, leg_length_mm: float | None = None
