@@ -16,7 +16,7 @@ import numpy as np
 
 from telegait.mocap.camera import project_points
 from telegait.recording.header import CameraParams, Frame, Phase, RecordingHeader
-from telegait.simulate.config import CalibrationConfig, RealismConfig
+from telegait.simulate.config import SIMULATED_DEVICE, CalibrationConfig, RealismConfig
 from telegait.simulate.raster import Instant, sphere_coverage
 from telegait.simulate.render import FrameRenderer, exposure_offsets_s
 from telegait.simulate.scene import Scene
@@ -53,6 +53,7 @@ class SimulatedCalibration:
     def header(self) -> RecordingHeader:
         return RecordingHeader(
             kind="calibration",
+            device=SIMULATED_DEVICE,
             camera=CameraParams.from_model(self.scene.camera),
             fps=self.config.fps,
             phases=(Phase(name="calibration", start_frame=0, end_frame=self.n_frames - 1),),

@@ -11,7 +11,10 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from telegait.mocap.camera import CameraModel
-from telegait.recording.header import CameraParams
+from telegait.recording.header import CameraParams, Device
+
+# The serial every simulated recording carries, so that it is never mistaken for a device's.
+SIMULATED_DEVICE = Device(model="Kinect v2", serial="simulated")
 
 
 class _Frozen(BaseModel):

@@ -14,7 +14,7 @@ from telegait.protocols import load_protocol
 from telegait.recording.header import CameraParams, Frame, Phase, RecordingHeader, Subject
 from telegait.simulate.angles import sagittal_angles
 from telegait.simulate.body import SIDES, BodyDims, body_capsules, marker_points
-from telegait.simulate.config import SessionConfig
+from telegait.simulate.config import SIMULATED_DEVICE, SessionConfig
 from telegait.simulate.motion import SessionMotion
 from telegait.simulate.raster import Instant, sphere_coverage
 from telegait.simulate.render import FrameRenderer, exposure_offsets_s
@@ -53,6 +53,7 @@ class SimulatedSession:
         static_end = int(np.searchsorted(self.frame_times_s, self.config.static_s)) - 1
         return RecordingHeader(
             kind="session",
+            device=SIMULATED_DEVICE,
             camera=CameraParams.from_model(self.scene.camera),
             fps=self.config.fps,
             phases=(
