@@ -98,6 +98,38 @@ class ThresholdParams(_Frozen):
         "floor threshold min(w, e_j)) instead of only the pixels above e_d",
         source="not in the paper: our sub-pixel refinement (docs/mocap.md); False is Alg. 2",
     )
+    split_merged_blobs: bool = _param(
+        True,
+        symbol="-",
+        unit="-",
+        algorithm="2",
+        meaning="While a frame has fewer than n blobs, cut in two the blobs that look like two "
+        "merged markers (split_min_area_ratio, split_min_separation_px)",
+        source="not in the paper: markers a few pixels apart merge into one blob "
+        "(docs/mocap.md); False is Alg. 2",
+    )
+    split_min_area_ratio: float = _param(
+        1.5,
+        symbol="-",
+        unit="-",
+        algorithm="2",
+        gt=1,
+        meaning="A blob is split only if its pixel count is at least this times the frame's "
+        "median blob pixel count",
+        source="not in the paper: simulated sessions, single markers <= 1.25, merged pairs "
+        "median 1.6",
+    )
+    split_min_separation_px: float = _param(
+        2.0,
+        symbol="-",
+        unit="px",
+        algorithm="2",
+        gt=0,
+        meaning="A blob is split only if its IR-weighted second moments imply two spots at "
+        "least this far apart (2 sqrt(lambda_1 - lambda_2))",
+        source="not in the paper: simulated sessions (single markers: 95 % below 2.2 px, "
+        "merged pairs: median 3.8 px)",
+    )
     max_blobs: int = _param(
         64,
         symbol="-",

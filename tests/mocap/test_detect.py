@@ -2,7 +2,13 @@ import cv2
 import numpy as np
 import pytest
 
-from telegait.mocap.detect import InputFrameError, check_frame, detect_blobs, find_candidates
+from telegait.mocap.detect import (
+    InputFrameError,
+    SplitRule,
+    check_frame,
+    detect_blobs,
+    find_candidates,
+)
 
 from .handmade import SHAPE, disc_coverage, ir_frame
 
@@ -93,3 +99,34 @@ def test_bad_frames_are_named(image, message):
 
 def test_disc_coverage_area():
     assert disc_coverage(100.2, 80.6, 3.0).sum() == pytest.approx(np.pi * 9, rel=1e-2)
+
+
+# Three single markers (r = 1.5 px) and a pair 3.6 px apart that merges into one blob.
+SINGLES = [(100.3, 100.6, 1.5), (200.7, 150.2, 1.5), (300.1, 250.9, 1.5)]
+PAIR = [(400.2, 200.4, 1.5), (403.4, 202.1, 1.5)]
+RULE = SplitRule(expected_blobs=5, min_area_ratio=1.4, min_separation_px=2.0)
+
+
+def test_merged_pair_is_split_into_its_two_markers():
+    ir = ir_frame(SINGLES + PAIR)
+    candidates = find_candidates(ir, 1000.0)
+    assert len(detect_blobs(candidates, 1000.0)) == 4  # the pair is one blob
+    blobs = detect_blobs(candidates, 1000.0, split=RULE, soft_edges=True)
+    assert len(blobs) == 5
+    for u, v, _ in PAIR:
+        assert np.min(np.hypot(blobs.uv_px[:, 0] - u, blobs.uv_px[:, 1] - v)) < 0.6
+    for u, v, _ in SINGLES:  # the others are untouched (and keep their soft-edge centroid)
+        assert np.min(np.hypot(blobs.uv_px[:, 0] - u, blobs.uv_px[:, 1] - v)) < 0.05
+
+
+def test_no_split_when_the_frame_already_has_n_blobs():
+    ir = ir_frame(SINGLES + PAIR)
+    rule = SplitRule(expected_blobs=4, min_area_ratio=1.4, min_separation_px=2.0)
+    assert len(detect_blobs(find_candidates(ir, 1000.0), 1000.0, split=rule)) == 4
+
+
+def test_a_large_round_marker_is_not_split():
+    # One near marker twice the others' area but round: the elongation test keeps it whole.
+    ir = ir_frame([*SINGLES, (400.2, 200.4, 2.2)])
+    blobs = detect_blobs(find_candidates(ir, 1000.0), 1000.0, split=RULE)
+    assert len(blobs) == 4

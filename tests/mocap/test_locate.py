@@ -4,7 +4,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from telegait.mocap.camera import CameraModel, project_points
-from telegait.mocap.locate import MarkerFlag, camera_space, locate_markers, recover_depth
+from telegait.mocap.locate import (
+    MarkerFlag,
+    camera_space,
+    locate_markers,
+    recover_depth,
+    recover_depths,
+)
 from telegait.params import LocateParams
 
 from .handmade import SHAPE, depth_frame
@@ -94,3 +100,26 @@ def test_projecting_then_locating_gives_the_point_back(point, offset_mm):
     surface, centre = camera_space(CAM, uv, np.array([skin[2]]), params)
     np.testing.assert_allclose(surface[0], skin, atol=1e-6)
     np.testing.assert_allclose(centre[0], c, atol=1e-6)
+
+
+def test_vectorised_depths_equal_the_per_marker_algorithm():
+    # Random layered surfaces, holes, flying pixels and windows cut by the border, all modes.
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        levels = [0, 1400, 1420, 2000, 2030, 2100, 3500]
+        share = [0.1, 0.05, 0.05, 0.4, 0.2, 0.1, 0.1]
+        depth = rng.choice(levels, SHAPE, p=share).astype(np.uint16)
+        depth = (depth + rng.integers(0, 12, SHAPE)).astype(np.uint16) * (depth > 0)
+        k = 15
+        uv = np.column_stack([rng.uniform(-1, 513, k), rng.uniform(-1, 425, k)])
+        radius = rng.uniform(0.3, 3.0, k)
+        region = radius * rng.uniform(1.0, 2.0, k)
+        modes = tuple(rng.choice(["normal", "top", "bottom"], k))
+        z, flags = recover_depths(depth.astype(np.uint16), uv, radius, region, modes, P)
+        for i in range(k):
+            want = recover_depth(depth, tuple(uv[i]), radius[i], region[i], modes[i], P)
+            assert flags[i] == want.flags
+            if np.isnan(want.z_mm):
+                assert np.isnan(z[i])
+            else:
+                assert z[i] == pytest.approx(want.z_mm, abs=1e-9)

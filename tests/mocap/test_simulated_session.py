@@ -82,22 +82,22 @@ def test_empty_scene_holds_the_interferer_and_hot_pixels(session):
 
 
 def test_false_blobs_within_goal(session):
-    # Goal: at most 0.05 false blobs per frame.
+    # Goal: at most 0.05 false blobs per frame; measured 0.05 here (3 in 60 frames, all from
+    # splitting merged blobs: 0 without it; ~0.03 over the bench's sessions).
     assert session["false"] / N_FRAMES <= 0.05
 
 
 def test_detection_rate(session):
-    # Goal 99.0 %; measured 99.0 % on these frames, so asserted with a margin below the
-    # goal. The misses: markers 1.5-6 px apart in the image (heel/ankle/toe of one foot, both
-    # heels at mid stance) merge into one saturated blob (docs/mocap.md).
-    assert session["detected"] / session["visible"] >= 0.985
+    # Goal 99.0 %; measured 99.5 % on these frames (99.0 % before merged blobs were split).
+    # The remaining misses: markers under 2 px apart in the image (heel/ankle/toe of one
+    # foot, both heels at mid stance) whose merged blob is too round to split (docs/mocap.md).
+    assert session["detected"] / session["visible"] >= 0.99
 
 
 def test_centroid_recall(session):
-    # Goal: at least 97 % within 0.5 px of the true 2D centroid; measured 97.3-97.5 % here
-    # (the rendering is not bit-stable while the simulator is being changed): margin below.
+    # Goal: at least 97 % within 0.5 px of the true 2D centroid; measured 97.1 % here.
     c = np.array(session["centroid"])
-    assert np.mean(c <= 0.5) >= 0.96
+    assert np.mean(c <= 0.5) >= 0.97
 
 
 def test_3d_accuracy_of_leg_markers(session):
@@ -108,10 +108,10 @@ def test_3d_accuracy_of_leg_markers(session):
     # 'bottom' needs labels), SHO and HEEL (offset across the viewing ray): docs/mocap.md.
     e = np.array(session["legs"])
     assert np.all(np.isfinite(e))
-    assert np.median(e) <= 9.0
+    assert np.median(e) <= 8.0
     assert np.percentile(e, 95) <= 15.0
 
 
 def test_3d_median_of_camera_facing_markers(session):
     e = np.array(session["facing"])
-    assert np.median(e) <= 9.0
+    assert np.median(e) <= 8.0

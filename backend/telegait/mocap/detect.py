@@ -224,6 +224,7 @@ def detect_blobs(
     *,
     soft_edges: bool = False,
     plain_centroids: bool = False,
+    split: SplitRule | None = None,
 ) -> Blobs:
     """Alg. 2: label the thresholded frame and measure each blob.
 
@@ -247,6 +248,9 @@ def detect_blobs(
         region with weights ``P - floor_ir``. Radii stay as Alg. 2 defines them.
     plain_centroids : bool
         Weight every pixel equally (the static-threshold baseline of the paper's [25]).
+    split : SplitRule, optional
+        Our addition: if fewer blobs than ``split.expected_blobs`` are found, blobs that look
+        like two merged markers are cut in two first (:func:`split_merged`).
 
     Returns
     -------
@@ -270,6 +274,12 @@ def detect_blobs(
     u = candidates.u_px.ravel()[inside]
     v = candidates.v_px.ravel()[inside]
     weight = np.ones_like(ir) if plain_centroids else ir - threshold_ir
+    if split is not None and n_blobs < split.expected_blobs:
+        lab, n_split = split_merged(lab, u, v, weight, n_blobs, split)
+        if n_split > n_blobs:
+            n_blobs = n_split
+            labels = labels.copy()
+            labels.ravel()[inside] = lab + 1
     total = np.bincount(lab, weight, n_blobs)
     n_pixels = np.bincount(lab, minlength=n_blobs)
     p = np.bincount(lab, weight * u, n_blobs) / total
@@ -284,6 +294,116 @@ def detect_blobs(
         uv = _soft_edge_centroids(candidates, labels, n_blobs, uv)
     order = np.argsort(-radius, kind="stable")
     return Blobs(uv, radius, region_radius, mean_ir, n_pixels).take(order)
+
+
+@dataclass(frozen=True)
+class SplitRule:
+    """When a blob is taken for two merged markers (see :func:`split_merged`).
+
+    Attributes
+    ----------
+    expected_blobs : int
+        Alg. 1's ``n``: blobs are split only while the frame has fewer than this.
+    min_area_ratio : float
+        A blob's pixel count over the frame's median blob pixel count, at least.
+    min_separation_px : float
+        Separation of the two markers implied by the blob's elongation, at least:
+        ``2 sqrt(lambda_1 - lambda_2)`` from the IR-weighted second moments (two equal
+        spots ``s`` apart add ``s^2 / 4`` to the major-axis variance only).
+    """
+
+    expected_blobs: int
+    min_area_ratio: float
+    min_separation_px: float
+
+
+def split_merged(
+    lab: NDArray[np.intp],
+    u: NDArray[np.float64],
+    v: NDArray[np.float64],
+    weight: NDArray[np.float64],
+    n_blobs: int,
+    rule: SplitRule,
+) -> tuple[NDArray[np.intp], int]:
+    """Cut blobs that hold two touching markers in two; our addition to Alg. 2.
+
+    Markers a few pixels apart in the image (heel, ankle and toe of one foot; both heels as
+    the feet pass) merge into one blob above the threshold. A blob is split if the frame
+    has fewer than ``rule.expected_blobs`` blobs, its area is at least
+    ``rule.min_area_ratio`` times the frame's median blob area and its elongation implies
+    markers at least ``rule.min_separation_px`` apart; the most elongated go first, one
+    split per missing blob. The cut is the IR-weighted two-means along the major axis
+    (1D, exact: every cut between sorted projections is tried), in the blob's pixels only.
+
+    Parameters
+    ----------
+    lab : ndarray of shape (N,), int
+        Blob index (0-based) of each blob pixel.
+    u, v, weight : ndarray of shape (N,)
+        Frame column, row and Alg. 2 weight of each pixel.
+    n_blobs : int
+    rule : SplitRule
+
+    Returns
+    -------
+    lab : ndarray of shape (N,)
+        New blob indices; a split blob keeps its index for one half, the other half gets
+        ``n_blobs, n_blobs + 1, ...``.
+    n_blobs : int
+        Blob count after splitting.
+    """
+    n_pixels = np.bincount(lab, minlength=n_blobs)
+    if n_blobs < 3:
+        return lab, n_blobs
+    total = np.bincount(lab, weight, n_blobs)
+    ok = total > 0
+    safe = np.where(ok, total, 1.0)
+    p = np.bincount(lab, weight * u, n_blobs) / safe
+    q = np.bincount(lab, weight * v, n_blobs) / safe
+    du, dv = u - p[lab], v - q[lab]
+    suu = np.bincount(lab, weight * du * du, n_blobs) / safe
+    svv = np.bincount(lab, weight * dv * dv, n_blobs) / safe
+    suv = np.bincount(lab, weight * du * dv, n_blobs) / safe
+    spread = np.sqrt(np.maximum((suu - svv) ** 2 / 4 + suv**2, 0.0))  # (l1 - l2) / 2
+    separation = 2 * np.sqrt(2 * spread)
+    area_ratio = n_pixels / np.median(n_pixels)
+    chosen = np.flatnonzero(
+        ok
+        & (n_pixels >= 4)
+        & (area_ratio >= rule.min_area_ratio)
+        & (separation >= rule.min_separation_px)
+    )
+    chosen = chosen[np.argsort(-separation[chosen], kind="stable")]
+    chosen = chosen[: rule.expected_blobs - n_blobs]
+    if len(chosen) == 0:
+        return lab, n_blobs
+    lab = lab.copy()
+    new = n_blobs
+    for b in chosen:
+        idx = np.flatnonzero(lab == b)
+        # Major axis of the 2x2 moment matrix.
+        angle = 0.5 * np.arctan2(2 * suv[b], suu[b] - svv[b])
+        proj = du[idx] * np.cos(angle) + dv[idx] * np.sin(angle)
+        order = np.argsort(proj, kind="stable")
+        w = weight[idx][order]
+        x = proj[order]
+        cw = np.cumsum(w)
+        cwx = np.cumsum(w * x)
+        cwxx = np.cumsum(w * x * x)
+        w_all, wx_all, wxx_all = cw[-1], cwx[-1], cwxx[-1]
+        left_w, right_w = cw[:-1], w_all - cw[:-1]
+        valid = (left_w > 0) & (right_w > 0)
+        # Weighted within-cluster sum of squares of each cut (between order[i], order[i+1]).
+        ssw = (cwxx[:-1] - cwx[:-1] ** 2 / np.where(valid, left_w, 1.0)) + (
+            (wxx_all - cwxx[:-1]) - (wx_all - cwx[:-1]) ** 2 / np.where(valid, right_w, 1.0)
+        )
+        ssw = np.where(valid & (np.diff(x) > 0), ssw, np.inf)
+        if not np.isfinite(ssw).any():
+            continue
+        cut = int(np.argmin(ssw))
+        lab[idx[order[cut + 1 :]]] = new
+        new += 1
+    return lab, new
 
 
 def _soft_edge_centroids(

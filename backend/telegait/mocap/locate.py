@@ -134,6 +134,138 @@ def recover_depth(
     return DepthEstimate(float(np.sum(epsilon * weights) / np.sum(weights)), flags)
 
 
+_MODE_CODE = {"normal": 0, "top": 1, "bottom": 2}
+
+
+def recover_depths(
+    depth_mm: NDArray[np.uint16],
+    uv_px: NDArray[np.float64],
+    radius_px: NDArray[np.float64],
+    region_radius_px: NDArray[np.float64],
+    modes: tuple[ClusterMode, ...],
+    params: LocateParams,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`recover_depth` for K markers at once (the same steps, vectorised).
+
+    Every window is gathered into a (K, N) array padded with NaN; the greedy layer cut,
+    the histograms of steps 16-23 and step 25 run across all markers together, so the
+    per-marker Python overhead is paid once per frame. Gives the same depths and flags
+    as calling :func:`recover_depth` on each marker (tested).
+
+    Returns
+    -------
+    z_mm : ndarray of shape (K,)
+        NaN where there is no depth.
+    flags : ndarray of shape (K,), int
+        :class:`MarkerFlag` bits.
+    """
+    k = len(uv_px)
+    z = np.full(k, np.nan)
+    flags = np.zeros(k, np.int64)
+    if k == 0:
+        return z, flags
+    for m in set(modes):
+        if m not in CLUSTER_MODES:
+            raise ValueError(f"mode must be one of {CLUSTER_MODES}, got {m!r}")
+    code = np.array([_MODE_CODE[m] for m in modes])
+    width_mm, d0 = params.max_min_width_mm, params.recovery_resolution_px
+    height, width = depth_mm.shape
+    p, q = uv_px[:, 0], uv_px[:, 1]
+    half = region_radius_px + d0
+    c0, c1 = np.ceil(p - half).astype(np.intp), np.floor(p + half).astype(np.intp) + 1
+    r0, r1 = np.ceil(q - half).astype(np.intp), np.floor(q + half).astype(np.intp) + 1
+    edge = (c0 < 0) | (r0 < 0) | (c1 > width) | (r1 > height)
+    flags[edge] |= int(MarkerFlag.AT_IMAGE_EDGE)
+    c0, r0 = np.maximum(c0, 0), np.maximum(r0, 0)
+    c1, r1 = np.minimum(c1, width), np.minimum(r1, height)
+    n_cols = max(int((c1 - c0).max()), 1)
+    n_rows = max(int((r1 - r0).max()), 1)
+    cols = c0[:, None] + np.arange(n_cols)[None, :]  # (K, C)
+    rows = r0[:, None] + np.arange(n_rows)[None, :]  # (K, R)
+    inside = (cols < c1[:, None])[:, None, :] & (rows < r1[:, None])[:, :, None]
+    window = depth_mm[
+        np.minimum(rows, height - 1)[:, :, None], np.minimum(cols, width - 1)[:, None, :]
+    ].astype(np.float64)
+    valid = inside & (window > 0)
+    dist = np.hypot(cols[:, None, :] - p[:, None, None], rows[:, :, None] - q[:, None, None])
+    values = np.where(valid, window, np.nan).reshape(k, -1)
+    dist = dist.reshape(k, -1)
+    n_valid = valid.reshape(k, -1).sum(axis=1)
+    no_depth = n_valid == 0
+    flags[no_depth] |= int(MarkerFlag.NO_DEPTH)
+    # Steps 2-15: greedy layers of the sorted depths (NaN sorts last).
+    ordered = np.sort(values, axis=1)
+    rank = np.arange(k)
+    start = np.zeros(k, np.intp)
+    layer_starts, layer_sizes = [], []
+    while True:
+        active = start < n_valid
+        if not active.any():
+            break
+        first = ordered[rank, np.minimum(start, ordered.shape[1] - 1)]
+        end = np.sum(ordered < (first + width_mm)[:, None], axis=1)
+        end = np.where(active, np.maximum(end, start + 1), start)
+        layer_starts.append(start)
+        layer_sizes.append(end - start)
+        start = end
+    if not layer_starts:  # no marker has a valid depth
+        return z, flags
+    starts = np.array(layer_starts).T  # (K, L)
+    sizes = np.array(layer_sizes).T
+    real = sizes > 0
+    kept_layer = real & (sizes > _NOISE_LAYER_PX)
+    use = np.where(kept_layer.any(axis=1)[:, None], kept_layer, real)
+    n_layers = sizes.shape[1]
+    first_layer = np.argmax(use, axis=1)
+    last_layer = n_layers - 1 - np.argmax(use[:, ::-1], axis=1)
+    most = np.argmax(np.where(use, sizes, -1), axis=1)  # ties: the nearest
+    chosen = np.where(code == 0, first_layer, np.where(code == 1, most, last_layer))
+    s_idx = np.take_along_axis(starts, chosen[:, None], 1)[:, 0]
+    n_idx = np.take_along_axis(sizes, chosen[:, None], 1)[:, 0]
+    top_of_layer = ordered[rank, np.clip(s_idx, 0, ordered.shape[1] - 1)]
+    bottom_of_layer = ordered[rank, np.clip(s_idx + n_idx - 1, 0, ordered.shape[1] - 1)]
+    t0 = np.where(code == 2, bottom_of_layer - width_mm, top_of_layer)
+    t1 = np.where(code == 2, bottom_of_layer, top_of_layer + width_mm)
+    with np.errstate(invalid="ignore"):
+        in_layer = (values >= t0[:, None]) & (values <= t1[:, None])
+    in_layer &= ~no_depth[:, None]
+    # Steps 16-20: depth histogram per marker, sparse bins dropped.
+    which, pix = np.nonzero(in_layer)
+    vals = values[which, pix]
+    dbin = ((vals - t0[which]) // params.depth_resolution_mm).astype(np.intp)
+    n_dbins = int(dbin.max()) + 1 if len(dbin) else 1
+    counts = np.bincount(which * n_dbins + dbin, minlength=k * n_dbins).reshape(k, n_dbins)
+    occupied = counts > 0
+    n_bins = np.maximum(occupied.sum(axis=1), 1)
+    layer_n = counts.sum(axis=1)
+    side_px = 2 * half
+    sparse = (counts < np.minimum((radius_px + d0) ** 2, side_px**2 / n_bins + d0)[:, None]) & (
+        counts < np.minimum(d0, layer_n / n_bins)[:, None]
+    )
+    kept = occupied & ~sparse
+    # Steps 21-23: in each bin, the mean depth at the most common distance to (p, q).
+    ddist = (dist[which, pix] // params.distance_resolution_px).astype(np.intp)
+    n_dist = int(ddist.max()) + 1 if len(ddist) else 1
+    key = (which * n_dbins + dbin) * n_dist + ddist
+    size = k * n_dbins * n_dist
+    pair_count = np.bincount(key, minlength=size).reshape(k, n_dbins, n_dist)
+    pair_sum = np.bincount(key, vals, size).reshape(k, n_dbins, n_dist)
+    mode_bin = np.argmax(pair_count, axis=2)  # ties: nearest the centroid
+    best_count = np.take_along_axis(pair_count, mode_bin[:, :, None], 2)[:, :, 0]
+    best_sum = np.take_along_axis(pair_sum, mode_bin[:, :, None], 2)[:, :, 0]
+    epsilon = best_sum / np.where(kept, best_count, 1)
+    # Step 25: bins weighted by their pixel counts.
+    w = np.where(kept, counts, 0)
+    total = w.sum(axis=1)
+    has = total > 0
+    z[has] = np.sum(np.where(kept, epsilon * w, 0.0), axis=1)[has] / total[has]
+    fallback = ~has & ~no_depth
+    for i in np.flatnonzero(fallback):
+        z[i] = float(np.median(vals[which == i]))
+        flags[i] |= int(MarkerFlag.DEPTH_FALLBACK)
+    return z, flags
+
+
 def _layer_bounds(
     sorted_mm: NDArray[np.float64], mode: ClusterMode, width_mm: float
 ) -> tuple[float, float]:
@@ -220,19 +352,15 @@ def locate_markers(
         modes = (modes,) * k
     if len(modes) != k:
         raise ValueError(f"modes must hold one cluster mode per marker ({k}), got {len(modes)}")
-    z = np.full(k, np.nan)
-    flags = np.zeros(k, np.int64)
-    for i in range(k):
-        est = recover_depth(
-            depth_mm,
-            (float(uv_px[i, 0]), float(uv_px[i, 1])),
-            float(radius_px[i]),
-            float(region_radius_px[i]),
-            modes[i],
-            params,
-        )
-        z[i] = est.z_mm
-        flags[i] = int(est.flags)
+    uv_px = np.asarray(uv_px, np.float64).reshape(k, 2)
+    z, flags = recover_depths(
+        depth_mm,
+        uv_px,
+        np.asarray(radius_px, np.float64).reshape(k),
+        np.asarray(region_radius_px, np.float64).reshape(k),
+        tuple(modes),
+        params,
+    )
     surface, centre = camera_space(camera, uv_px.reshape(k, 2), z, params)
     return MarkerPositions(surface, centre, flags)
 

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from telegait.mocap import cleaning
 from telegait.mocap.camera import CameraModel
-from telegait.mocap.detect import Blobs, check_frame, detect_blobs, find_candidates
+from telegait.mocap.detect import Blobs, SplitRule, check_frame, detect_blobs, find_candidates
 from telegait.mocap.locate import ClusterMode, locate_markers
 from telegait.mocap.threshold import WindowEntry, adaptive_threshold, floor_threshold
 from telegait.params import PipelineParams
@@ -208,7 +208,14 @@ def process_frame(
         markers = empty_markers(index, timestamp_us, np.nan, 0, FrameFlag.TOO_MANY_BLOBS)
         tracks = cleaning.measure_tracks(ir, tp.initial_threshold_ir, tracks, cp)
         return markers, MocapState(state.window, tracks, state.n_frames + 1, state.defect_index)
-    result = adaptive_threshold(candidates, state.window, tp, soft_edges=tp.soft_edge_centroids)
+    split = (
+        SplitRule(tp.n_markers, tp.split_min_area_ratio, tp.split_min_separation_px)
+        if tp.split_merged_blobs
+        else None
+    )
+    result = adaptive_threshold(
+        candidates, state.window, tp, soft_edges=tp.soft_edge_centroids, split=split
+    )
     blobs = result.blobs
     if result.n_iterations >= tp.max_iterations:
         flags |= FrameFlag.NOT_CONVERGED

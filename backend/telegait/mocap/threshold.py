@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telegait.mocap.detect import Blobs, Candidates, count_blobs, detect_blobs
+from telegait.mocap.detect import Blobs, Candidates, SplitRule, count_blobs, detect_blobs
 from telegait.params import ThresholdParams
 
 
@@ -74,6 +74,7 @@ def adaptive_threshold(
     params: ThresholdParams,
     *,
     soft_edges: bool = False,
+    split: SplitRule | None = None,
 ) -> ThresholdResult:
     """Alg. 1: choose the frame's threshold ``e_d`` and detect its blobs (Alg. 2).
 
@@ -87,6 +88,8 @@ def adaptive_threshold(
         ``n``, ``b``, ``w``, ``r_b`` and the iteration bound.
     soft_edges : bool
         Passed to :func:`telegait.mocap.detect.detect_blobs` for the returned blobs.
+    split : SplitRule, optional
+        Likewise: merged markers are split in the returned blobs (our addition).
 
     Returns
     -------
@@ -121,8 +124,8 @@ def adaptive_threshold(
     # Steps 6-11 can overshoot back and forth; of the thresholds tried, keep the one whose
     # count came nearest n (the latest on ties), which is the goal step 2 states.
     _, threshold, blobs = best
-    if soft_edges:
-        blobs = detect_blobs(candidates, threshold, soft_edges=True)
+    if soft_edges or split is not None:
+        blobs = detect_blobs(candidates, threshold, soft_edges=soft_edges, split=split)
     history = (*window, _entry(threshold, blobs))[-params.scan_window_frames :]
     return ThresholdResult(threshold, blobs, iterations, history)
 
