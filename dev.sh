@@ -1,22 +1,24 @@
 #!/usr/bin/env bash
 # TeleGait developer entry point. Each command sets up what it needs on a fresh machine.
-#   ./dev.sh demo   simulate a calibration and a session, run the pipeline, print a summary
-#   ./dev.sh test   lint, then every test
+#   ./dev.sh demo   simulate a calibration and a session, analyse them against the truth, then
+#                   start the service with the dashboard on a simulated caseload
+#   ./dev.sh test   lint, then every test (Python, dashboard unit tests, browser tests)
 set -euo pipefail
 cd "$(dirname "$0")"
 
 VENV=.venv
 PY=${PYTHON:-python3}
 
-setup() {
+hash_of() { cat "$@" | sha256sum | cut -d' ' -f1; }
+
+setup_python() {
   if [ ! -x "$VENV/bin/python" ]; then
     echo "==> creating virtual environment in $VENV" >&2
     "$PY" -m venv "$VENV"
   fi
   # Reinstall only when the dependency declarations change.
-  local stamp="$VENV/.telegait-deps"
-  local want
-  want=$(cat backend/pyproject.toml capture-agent/pyproject.toml | sha256sum | cut -d' ' -f1)
+  local stamp="$VENV/.telegait-deps" want
+  want=$(hash_of backend/pyproject.toml capture-agent/pyproject.toml)
   if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "==> installing TeleGait and its dependencies" >&2
     "$VENV/bin/python" -m pip install --quiet --upgrade pip
@@ -25,23 +27,65 @@ setup() {
   fi
 }
 
+setup_system() {
+  # The browser tests drive Debian's Chromium (never a downloaded browser).
+  if ! command -v chromium >/dev/null; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+      echo "==> installing chromium from Debian's packages" >&2
+      apt-get update -qq && apt-get install -y -qq chromium chromium-driver >/dev/null
+    else
+      echo "error: the browser tests need Debian's chromium: sudo apt-get install chromium chromium-driver" >&2
+      exit 1
+    fi
+  fi
+}
+
+setup_frontend() {
+  local modules_stamp="frontend/node_modules/.telegait-lock" want
+  want=$(hash_of frontend/package-lock.json)
+  if [ ! -f "$modules_stamp" ] || [ "$(cat "$modules_stamp")" != "$want" ]; then
+    echo "==> installing the dashboard's packages" >&2
+    (cd frontend && npm ci --no-audit --no-fund --loglevel=error)
+    echo "$want" > "$modules_stamp"
+  fi
+  local dist_stamp="frontend/dist/.telegait-src"
+  want=$(find frontend/src frontend/index.html frontend/vite.config.ts frontend/tsconfig.json \
+         frontend/package-lock.json -type f -print0 | sort -z | xargs -0 cat | sha256sum | cut -d' ' -f1)
+  if [ ! -f "$dist_stamp" ] || [ "$(cat "$dist_stamp")" != "$want" ]; then
+    echo "==> building the dashboard" >&2
+    (cd frontend && npm run --silent build >/dev/null)
+    echo "$want" > "$dist_stamp"
+  fi
+}
+
+setup() {
+  setup_python
+  setup_frontend
+}
+
 cmd=${1:-}
 shift || true
 case "$cmd" in
   demo)
     setup
-    exec "$VENV/bin/telegait" demo "$@"
+    "$VENV/bin/telegait" demo "$@"
+    export TELEGAIT_DATA_DIR=${TELEGAIT_DATA_DIR:-demo-output}
+    "$VENV/bin/python" tests/frontend/seed.py --patients 40 --sessions 30 --url http://127.0.0.1:8000/
+    exec "$VENV/bin/telegait" serve --workers 2
     ;;
   test)
+    setup_system
     setup
     echo "==> ruff" >&2
     "$VENV/bin/ruff" check backend capture-agent tests bench
     "$VENV/bin/ruff" format --check backend capture-agent tests bench
+    echo "==> dashboard unit tests" >&2
+    (cd frontend && npx --no-install vitest run --reporter=dot)
     echo "==> pytest" >&2
-    exec "$VENV/bin/python" -m pytest "$@"
+    TELEGAIT_REQUIRE_BROWSER=1 exec "$VENV/bin/python" -m pytest "$@"
     ;;
   *)
-    echo "usage: ./dev.sh demo | test [pytest args]" >&2
+    echo "usage: ./dev.sh demo [telegait demo options] | test [pytest args]" >&2
     exit 2
     ;;
 esac
