@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from telegait.gait.analyse import analyse_trajectories
-from telegait.gait.labelling import MarkerLabeller
+from telegait.gait.labelling_offline import label_walk
 from telegait.gait.model import (
     MARKER_NAMES,
     Ground,
@@ -144,50 +144,58 @@ def analyse_session(
     modes = tuple(m.cluster_mode for m in load_protocol("sagittal-12").markers)
     static_end = phases["static"].end_frame
     static_xyz: list[NDArray[np.float64]] = []
-    labeller: MarkerLabeller | None = None
-    t_list: list[float] = []
-    xyz_list: list[NDArray[np.float64]] = []
-    session_model: SubjectModel | None = None
+    walk: list[tuple[Any, Any, NDArray[np.float64], float]] = []  # (detections, depth, xyz, t)
     subject = header.subject
     for frame in frames:
         det = stream.push(frame)
         xyz = scene.correct_points(det.centre_xyz_mm) if len(det) else np.zeros((0, 3))
-        t_s = frame.timestamp_us * 1e-6
         if frame.index <= static_end:
             static_xyz.append(xyz)
-            continue
-        if labeller is None:
-            try:
-                session_model = build_subject_model(
-                    static_xyz,
-                    ground,
-                    subject_height_mm=subject.height_mm if subject else None,
-                    leg_length_mm=subject.leg_length_mm if subject else None,
-                    params=lp,
-                )
-            except ModelError as e:
-                return SessionAnalysis(_failed(params, f"no subject model: {e}"))
-            reasons = model_misfit(model, session_model, lp) if model is not None else []
-            reasons += measurement_misfit(session_model, lp)
-            if reasons:
-                return SessionAnalysis(
-                    _failed(params, "markers do not fit the subject model: " + "; ".join(reasons)),
-                    model=session_model,
-                )
-            use = model or session_model
-            start = next((label_static_frame(x, ground) for x in reversed(static_xyz)), None)
-            if start is None:
-                return SessionAnalysis(_failed(params, "static trial: no labelled frame"))
-            labeller = MarkerLabeller(use, ground, lp)
-            labeller.start(static_xyz[-1], start, t_s - 1.0 / header.fps)
-        idx = labeller.push(xyz, t_s)
+        else:
+            walk.append((det, frame.depth_mm, xyz, frame.timestamp_us * 1e-6))
+    if len(walk) < 2:
+        return SessionAnalysis(_failed(params, "the recording has no walking frames"))
+    try:
+        session_model = build_subject_model(
+            static_xyz,
+            ground,
+            subject_height_mm=subject.height_mm if subject else None,
+            leg_length_mm=subject.leg_length_mm if subject else None,
+            params=lp,
+        )
+    except ModelError as e:
+        return SessionAnalysis(_failed(params, f"no subject model: {e}"))
+    reasons = model_misfit(model, session_model, lp) if model is not None else []
+    reasons += measurement_misfit(session_model, lp)
+    if reasons:
+        return SessionAnalysis(
+            _failed(params, "markers do not fit the subject model: " + "; ".join(reasons)),
+            model=session_model,
+        )
+    use = model or session_model
+    start = next(
+        (s for s in (label_static_frame(x, ground) for x in reversed(static_xyz)) if s), None
+    )
+    if start is None:
+        return SessionAnalysis(_failed(params, "static trial: no labelled frame"))
+    t_arr = np.array([w[3] for w in walk])
+    labels = label_walk(
+        [w[2] for w in walk],
+        t_arr,
+        use,
+        ground,
+        lp,
+        first_direction=1 if np.cos(start.facing) > 0 else -1,
+    )
+    xyz_list: list[NDArray[np.float64]] = []
+    for (det, depth_mm, _, _), idx in zip(walk, labels.index, strict=True):
         out = np.full((len(MARKER_NAMES), 3), np.nan)
         ok = idx >= 0
         if ok.any():
             # Alg. 5 step 11: Alg. 3 again with each labelled marker's cluster mode.
             sel = idx[ok]
             pos = locate_markers(
-                frame.depth_mm,
+                depth_mm,
                 det.uv_px[sel],
                 det.radius_px[sel],
                 det.region_radius_px[sel],
@@ -196,10 +204,8 @@ def analyse_session(
                 params.locate,
             )
             out[ok] = scene.correct_points(pos.centre_xyz_mm)
-        t_list.append(t_s)
         xyz_list.append(out)
-    if labeller is None or len(t_list) < 2:
-        return SessionAnalysis(_failed(params, "the recording has no walking frames"))
+    t_list = t_arr
     tr = MarkerTrajectories(
         np.array(t_list),
         MARKER_NAMES,

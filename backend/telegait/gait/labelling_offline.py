@@ -1,0 +1,479 @@
+"""Paper Alg. 5 offline: naming a whole walk's detections per pass, by tracklets.
+
+Our reading (docs/labelling.md, third version). A recording is analysed after the fact, so the
+labeller sees the whole walk:
+
+1. **Image coordinates and tracklets.** Each detection's viewing ray meets a vertical reference
+   plane through the walking line at ``(a, h)`` (mm): precise even where the measured depth is
+   not (a far-side marker seen between the legs gets the near leg's depth). Detections are
+   linked frame to frame there into conservative tracklets (:mod:`telegait.gait.tracklets`).
+2. **Trunk, passes, facing.** Detections above the knee band (SHO, HIP: no other marker is that
+   high) give the body's along-line position per frame; its velocity gives the passes and their
+   direction. The facing (and so the near side: :func:`telegait.gait.model.near_side`) is the
+   pass's direction, carried into the standing frames before and after it until the trunk
+   rotates (the near shoulder leaves its depth plane). Frames of a turn keep no labels.
+3. **Per-frame solution with the subject model.** The body's mid-plane depth comes from the near
+   SHO/HIP; each detection's side is judged from its depth relative to it, taken as the median
+   over its tracklet (robust to the occasional wrong depth). Heights above the floor give the
+   SHO, HIP, KNEE bands and the foot; in each band at most one detection per side. Each foot's
+   ANKLE/HEEL/TOE are chosen jointly over all side/label assignments by the rigid foot: the
+   model's ANKLE-HEEL, ANKLE-TOE, HEEL-TOE distances (``W6*``-``W8*``, points placed on the
+   label's sagittal plane) and their order along the direction of progression
+   (HEEL behind ANKLE behind TOE). A detection may stay unlabelled (false blob) at a cost.
+4. **Tracklet vote.** The per-frame labels of a tracklet vote; a second solution adds a cost for
+   departing from the tracklet's label, which fills frames that alone are ambiguous (a single
+   foot marker) and removes isolated mistakes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import permutations, product
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import median_filter, uniform_filter1d
+
+from telegait.gait.model import MARKER_NAMES, Ground, SubjectModel, near_side
+from telegait.gait.tracklets import link_tracklets
+from telegait.params import LabellingParams
+
+_N = len(MARKER_NAMES)
+_IDX = {n: i for i, n in enumerate(MARKER_NAMES)}
+_UPPER = ("SHO", "HIP", "KNEE")
+_FOOT = ("ANKLE", "HEEL", "TOE")
+_FOOT_PAIRS = (("ANKLE", "HEEL"), ("ANKLE", "TOE"), ("HEEL", "TOE"))
+# Along the direction of progression: HEEL behind ANKLE behind TOE (foot pitch -60..+30 deg).
+_ORDER_UNUSED = (("HEEL", "ANKLE"), ("ANKLE", "TOE"), ("HEEL", "TOE"))
+_NONE_COST = 9.0  # a detection left unlabelled (false blob)
+_SIDE_SD_TRACK_MM = 35.0  # side evidence from a tracklet's median depth
+_SIDE_SD_FRAME_MM = 70.0  # ... from one frame's depth
+_SIDE_CAP = 16.0
+_PAIR_SD_MM = 15.0
+_ORDER_MARGIN_MM = 15.0
+_ORDER_COST = 20.0
+_SHORT_TRACK_COST = 2.0  # a one-frame tracklet (false blobs are)
+_UPPER_SHORT = 5.0  # x that for SHO/HIP/KNEE, which are always tracked
+_PRIOR_COST = 8.0
+_UPPER_ALONG_MM = {"SHO": 350.0, "HIP": 350.0, "KNEE": 700.0}
+_FOOT_ALONG_MM = 1000.0
+_FOOT_RISE_MM = 300.0  # above the standing height, swing
+_MOVING_FRAC = 0.3
+_MIN_RUN_S = 1.0
+_ROTATION_MM = 20.0
+
+
+@dataclass(frozen=True)
+class WalkLabels:
+    """Offline labelling of a walk.
+
+    Attributes
+    ----------
+    index : ndarray of shape (F, 12), int
+        Detection index per label (``MARKER_NAMES`` order), -1 = not labelled.
+    direction : ndarray of shape (F,), int
+        Walking direction along ``Ground.line_direction`` (+1 / -1) of the frames labelled with
+        a facing, 0 in turns (no labels).
+    tracklet : list of ndarray
+        Tracklet id of every detection.
+    """
+
+    index: NDArray[np.int64]
+    direction: NDArray[np.int64]
+    tracklet: list[NDArray[np.int64]]
+
+
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """(start, end-exclusive) of the True runs."""
+    m = np.concatenate([[False], mask, [False]]).astype(np.int8)
+    d = np.diff(m)
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
+def _fill(x: NDArray[np.float64], default: float) -> NDArray[np.float64]:
+    ok = np.isfinite(x)
+    if not ok.any():
+        return np.full_like(x, default)
+    return np.interp(np.arange(len(x)), np.flatnonzero(ok), x[ok])
+
+
+class _Frame:
+    """One frame's detections in the coordinates the solver needs."""
+
+    def __init__(self, xyz: NDArray[np.float64], ground: Ground, d_ref: float) -> None:
+        self.xyz = xyz
+        self.adh = ground.coordinates(xyz)
+        self.depth = self.adh[:, 1]
+        self.valid = np.all(np.isfinite(xyz), axis=1) & ground.in_corridor(self.adh)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            on_plane = xyz * (d_ref / (xyz @ ground.depth_direction))[:, None]
+        self.ah = ground.coordinates(on_plane)[:, [0, 2]]
+        self.ah[~self.valid] = np.nan
+
+
+def label_walk(
+    frames_xyz_mm: list[NDArray[np.float64]],
+    t_s: NDArray[np.float64],
+    model: SubjectModel,
+    ground: Ground,
+    params: LabellingParams | None = None,
+    *,
+    first_direction: int | None = None,
+) -> WalkLabels:
+    """Offline Alg. 5: detection index per label of every frame of a walk.
+
+    Parameters
+    ----------
+    frames_xyz_mm : list of ndarray of shape (K_f, 3)
+        Each frame's unlabelled detections in camera space (depth-corrected).
+    t_s : ndarray of shape (F,)
+    model : SubjectModel
+    ground : Ground
+    params : LabellingParams, optional
+    first_direction : int, optional
+        Facing (+1 / -1 along the line) of the frames before the first pass (the static trial's);
+        by default that of the first pass.
+
+    Returns
+    -------
+    WalkLabels
+
+    Examples
+    --------
+    See ``tests/gait/test_labelling.py``.
+    """
+    t_s = np.asarray(t_s, dtype=np.float64)
+    if len(frames_xyz_mm) != len(t_s):
+        raise ValueError(
+            f"frames_xyz_mm has {len(frames_xyz_mm)} frames but t_s has {len(t_s)} samples"
+        )
+    params = params or LabellingParams()
+    n_f = len(t_s)
+    height = model.marker_height_mm
+    lateral = model.lateral_offset_mm
+    d_ref = (
+        float(ground.line_point_mm @ ground.depth_direction)
+        if ground.line_point_mm is not None
+        else 3000.0
+    )
+    frames = [
+        _Frame(np.asarray(x, dtype=np.float64).reshape(-1, 3), ground, d_ref) for x in frames_xyz_mm
+    ]
+    tracks = link_tracklets([f.ah for f in frames])
+    thr_sho = 0.5 * (height["SHO"] + height["HIP"])
+    thr_hip = 0.5 * (height["HIP"] + height["KNEE"])
+    foot_top = max(height[b] for b in _FOOT)
+    thr_knee = foot_top + 0.65 * (height["KNEE"] - foot_top)
+
+    # -- trunk: along-line position, near-side depth, mid-plane -------------------------------
+    trunk_a = np.full(n_f, np.nan)
+    near_sho = np.full(n_f, np.nan)
+    mid_raw = np.full(n_f, np.nan)
+    for i, fr in enumerate(frames):
+        h = fr.adh[:, 2]
+        up = fr.valid & (h > thr_hip)
+        if not up.any():
+            continue
+        trunk_a[i] = np.median(fr.adh[up, 0])
+        sho = fr.valid & (h > thr_sho)
+        hip = up & ~sho
+        est = []
+        if sho.any():
+            near_sho[i] = fr.depth[sho].min()
+            est.append(near_sho[i] + lateral["SHO"])
+        if hip.any():
+            est.append(fr.depth[hip].min() + lateral["HIP"])
+        mid_raw[i] = np.mean(est)
+    a_s = uniform_filter1d(_fill(trunk_a, 0.0), 9, mode="nearest")
+    v = np.gradient(a_s, t_s) if n_f > 1 else np.zeros(n_f)
+    direction, core = _directions(v, near_sho, t_s, first_direction)
+    mid_raw[direction == 0] = np.nan  # turning: the near shoulder is not on its plane
+    mid_d = _fill(median_filter(_fill(mid_raw, d_ref), 31, mode="nearest"), d_ref)
+
+    # -- per facing segment: two solutions (per frame, then with the tracklet vote) -------------
+    index = np.full((n_f, _N), -1, np.int64)
+    for s0, s1 in _runs(direction != 0):
+        sign = int(direction[s0])
+        near = near_side(ground, 0.0 if sign > 0 else np.pi)
+        seg = range(s0, s1)
+        rel: dict[int, list[float]] = {}
+        for i in seg:
+            fr = frames[i]
+            for k in np.flatnonzero(fr.valid):
+                rel.setdefault(int(tracks[i][k]), []).append(fr.depth[k] - mid_d[i])
+        track_rel = {t: (float(np.median(r)), len(r)) for t, r in rel.items()}
+        solver = _FrameSolver(model, ground, sign, near, (thr_sho, thr_hip, thr_knee))
+        prior: dict[int, tuple[str, float]] = {}
+        core_votes: dict[int, dict[str, int]] = {}
+        core_label: dict[int, str] = {}
+        for round_ in range(2):
+            votes: dict[int, dict[str, int]] = {}
+            for i in seg:
+                lab = solver.solve(frames[i], tracks[i], mid_d[i], trunk_a[i], track_rel, prior)
+                if round_ == 1:
+                    if not core[i]:
+                        # Standing before or after the pass (the feet may be stepping round):
+                        # a foot tracklet seen while walking keeps its walking label.
+                        keep = {}
+                        for k, tid in enumerate(tracks[i]):
+                            name = core_label.get(int(tid))
+                            if name and name not in keep:
+                                keep[name] = k
+                        lab = {
+                            n: k for n, k in lab.items() if n not in keep and k not in keep.values()
+                        }
+                        lab.update(keep)
+                    for name, k in lab.items():
+                        index[i, _IDX[name]] = k
+                else:
+                    for name, k in lab.items():
+                        tv = votes.setdefault(int(tracks[i][k]), {})
+                        tv[name] = tv.get(name, 0) + 1
+                        if core[i]:
+                            cv = core_votes.setdefault(int(tracks[i][k]), {})
+                            cv[name] = cv.get(name, 0) + 1
+            if round_ == 0:
+                for tid, cv in core_votes.items():
+                    name, c = max(cv.items(), key=lambda x: x[1])
+                    if name[2:] in _FOOT and c >= 0.8 * sum(cv.values()):
+                        core_label[tid] = name
+                for t, tv in votes.items():
+                    name, c = max(tv.items(), key=lambda x: x[1])
+                    n = track_rel.get(t, (0.0, 1))[1]
+                    w = _PRIOR_COST * (c / n) * min(1.0, (n - 1) / 4.0)
+                    if w > 0:
+                        prior[t] = (name, w)
+    return WalkLabels(index, direction, tracks)
+
+
+def _directions(
+    v: NDArray[np.float64],
+    near_sho: NDArray[np.float64],
+    t_s: NDArray[np.float64],
+    first_direction: int | None,
+) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """Walking direction of each frame (0 = turning) and which frames are walking.
+
+    The passes are the runs of steady motion; their direction is carried into the standing
+    frames before and after them until the near shoulder leaves its depth plane (rotation).
+    """
+    n_f = len(v)
+    out = np.zeros(n_f, np.int64)
+    core = np.zeros(n_f, bool)
+    if n_f < 2:
+        return out, core
+    top = float(np.percentile(np.abs(v), 90))
+    moving = np.abs(v) > max(_MOVING_FRAC * top, 150.0)
+    runs = []
+    for sgn in (1, -1):
+        runs += [(a, b, sgn) for a, b in _runs(moving & (np.sign(v) == sgn))]
+    runs.sort()
+    # The near shoulder's depth, robust to a frame where it is missed (the far one is then
+    # the nearest).
+    near_sho = median_filter(_fill(near_sho, float(np.nanmedian(near_sho))), 7, mode="nearest")
+    # Runs of one sign merge into a pass; a short one (the trunk swinging round in a turn) is not.
+    joined: list[list[int]] = []
+    for a, b, sgn in runs:
+        if joined and joined[-1][2] == sgn:
+            joined[-1][1] = b
+        else:
+            joined.append([a, b, sgn])
+    merged: list[list[int]] = []
+    for a, b, sgn in joined:
+        if t_s[b - 1] - t_s[a] < _MIN_RUN_S:
+            continue
+        if merged and merged[-1][2] == sgn:
+            merged[-1][1] = b
+        else:
+            merged.append([a, b, sgn])
+    if not merged:
+        return out, core
+    if first_direction is not None and first_direction != merged[0][2]:
+        merged.insert(0, [0, 0, int(first_direction)])
+    claim = np.zeros((n_f, 2), np.int64)  # direction claimed by the previous / next pass
+    for j, (a, b, sgn) in enumerate(merged):
+        claim[a:b] = sgn
+        core[a:b] = True
+        lo = merged[j - 1][1] if j > 0 else 0
+        hi = merged[j + 1][0] if j + 1 < len(merged) else n_f
+        ref_end = np.nanmedian(near_sho[max(a, b - 10) : b]) if b > a else near_sho[0]
+        f = b
+        while f < hi and not abs(near_sho[f] - ref_end) >= _ROTATION_MM:
+            claim[f, 0] = sgn
+            f += 1
+        ref_start = np.nanmedian(near_sho[a : min(b, a + 10)]) if b > a else near_sho[0]
+        f = a - 1
+        while f >= lo and not abs(near_sho[f] - ref_start) >= _ROTATION_MM:
+            claim[f, 1] = sgn
+            f -= 1
+    for f in range(n_f):
+        c = {int(x) for x in claim[f] if x != 0}
+        if len(c) == 1:
+            out[f] = c.pop()
+    return out, core & (out != 0)
+
+
+class _FrameSolver:
+    """Labels of one frame given the facing, the mid-plane and the tracklets' evidence."""
+
+    def __init__(
+        self,
+        model: SubjectModel,
+        ground: Ground,
+        sign: int,
+        near: str,
+        thresholds: tuple[float, float, float],
+    ) -> None:
+        self.model = model
+        self.ground = ground
+        self.sign = sign
+        self.near = near
+        self.far = "L" if near == "R" else "R"
+        self.thr_sho, self.thr_hip, self.thr_knee = thresholds
+
+    def _side_cost(self, r: float, sd: float, base: str, is_near: bool) -> float:
+        e = (-1.0 if is_near else 1.0) * self.model.lateral_offset_mm[base]
+        return min(((r - e) / sd) ** 2, _SIDE_CAP)
+
+    def solve(
+        self,
+        fr: _Frame,
+        tids: NDArray[np.int64],
+        mid_d: float,
+        trunk_a: float,
+        track_rel: dict[int, tuple[float, int]],
+        prior: dict[int, tuple[str, float]],
+    ) -> dict[str, int]:
+        out: dict[str, int] = {}
+        if not fr.valid.any() or not np.isfinite(trunk_a):
+            return out
+        h = fr.adh[:, 2]
+        along = fr.adh[:, 0]
+
+        def evidence(k: int) -> tuple[float, float, float]:
+            t = int(tids[k])
+            r, n = track_rel.get(t, (fr.depth[k] - mid_d, 1))
+            if n >= 3:
+                return r, _SIDE_SD_TRACK_MM, 0.0
+            return fr.depth[k] - mid_d, _SIDE_SD_FRAME_MM, _SHORT_TRACK_COST * (n == 1)
+
+        def prior_cost(k: int, name: str) -> float:
+            p = prior.get(int(tids[k]))
+            return p[1] if p is not None and p[0] != name else 0.0
+
+        ev = {int(k): evidence(int(k)) for k in np.flatnonzero(fr.valid)}
+        # Upper bands: at most one detection per side.
+        for base in _UPPER:
+            if base == "SHO":
+                band = h > self.thr_sho
+            elif base == "HIP":
+                band = (h > self.thr_hip) & (h <= self.thr_sho)
+            else:
+                band = (h > self.thr_knee) & (h <= self.thr_hip)
+            cands = [
+                int(k)
+                for k in np.flatnonzero(fr.valid & band)
+                if abs(along[k] - trunk_a) < _UPPER_ALONG_MM[base]
+            ]
+            best, best_c = (None, None), len(cands) * _NONE_COST
+            for kn in [None, *cands]:
+                for kf in [None, *cands]:
+                    if kn is not None and kn == kf:
+                        continue
+                    c = _NONE_COST * sum(1 for k in cands if k not in (kn, kf))
+                    for k, is_near in ((kn, True), (kf, False)):
+                        if k is None:
+                            continue
+                        r, sd, short = ev[k]
+                        side = self.near if is_near else self.far
+                        c += self._side_cost(r, sd, base, is_near) + _UPPER_SHORT * short
+                        c += prior_cost(k, f"{side}_{base}")
+                    if c < best_c:
+                        best, best_c = (kn, kf), c
+            for k, side in zip(best, (self.near, self.far), strict=True):
+                if k is not None:
+                    out[f"{side}_{base}"] = k
+        # Feet: joint side/label assignment with the rigid foot.
+        cands = [
+            int(k)
+            for k in np.flatnonzero(fr.valid & (h <= self.thr_knee))
+            if abs(along[k] - trunk_a) < _FOOT_ALONG_MM
+        ]
+        if not cands:
+            return out
+        cands = cands[:8]
+        kc = np.array(cands)
+        g = self.ground
+        lat = np.array([self.model.lateral_offset_mm[b] for b in _FOOT])
+        plane = mid_d + np.array([-1.0, 1.0])[:, None] * lat[None, :]  # (2 sides, 3 bases)
+        scale = plane[None, :, :] / fr.depth[kc][:, None, None]  # (K, 2, 3)
+        a0 = fr.xyz[kc] @ g.line_direction
+        h0 = fr.xyz[kc] @ g.floor_normal
+        pa = a0[:, None, None] * scale
+        ph = h0[:, None, None] * scale + g.floor_offset_mm
+        pd = np.broadcast_to(plane[None], scale.shape)
+        pts = np.stack([pa, pd, ph], axis=-1)  # (K, 2, 3, 3)
+        unary = np.zeros((len(kc), 2, 3))
+        rise = np.array([self.model.marker_height_mm[b] for b in _FOOT]) + _FOOT_RISE_MM
+        unary += np.where(ph > rise[None, None, :], _ORDER_COST, 0.0)
+        for j, k in enumerate(cands):
+            r, sd, short = ev[k]
+            for s_i, (is_near, side) in enumerate(((True, self.near), (False, self.far))):
+                for b_i, b in enumerate(_FOOT):
+                    unary[j, s_i, b_i] += (
+                        self._side_cost(r, sd, b, is_near) + short + prior_cost(k, f"{side}_{b}")
+                    )
+        seg = {
+            (i, j): self.model.segment(_FOOT[i], _FOOT[j])
+            for i in range(3)
+            for j in range(3)
+            if i != j
+        }
+        memo: dict[tuple[int, tuple[int, ...]], tuple[float, tuple[int, ...]]] = {}
+
+        def side_best(s_i: int, js: tuple[int, ...]) -> tuple[float, tuple[int, ...]]:
+            key = (s_i, js)
+            if key in memo:
+                return memo[key]
+            best: tuple[float, tuple[int, ...]] = (np.inf, ())
+            for bases in permutations(range(3), len(js)):
+                c = sum(unary[j, s_i, b] for j, b in zip(js, bases, strict=True))
+                for x in range(len(js)):
+                    for y in range(x + 1, len(js)):
+                        jx, bx, jy, by = js[x], bases[x], js[y], bases[y]
+                        dist = float(np.linalg.norm(pts[jx, s_i, bx] - pts[jy, s_i, by]))
+                        c += ((dist - seg[bx, by]) / _PAIR_SD_MM) ** 2
+                        # Order along the progression: HEEL (1) < ANKLE (0) < TOE (2).
+                        rank = (1, 0, 2)
+                        if rank[bx] > rank[by]:
+                            jx, bx, jy, by = jy, by, jx, bx
+                        ahead = self.sign * (pts[jy, s_i, by, 0] - pts[jx, s_i, bx, 0])
+                        if ahead < -_ORDER_MARGIN_MM:
+                            c += _ORDER_COST
+                if c < best[0]:
+                    best = (c, bases)
+            memo[key] = best
+            return best
+
+        best_c, best_lab = np.inf, {}
+        n_k = len(cands)
+        for assign in product((0, 1, 2), repeat=n_k):
+            c = _NONE_COST * assign.count(0)
+            if c >= best_c or assign.count(1) > 3 or assign.count(2) > 3:
+                continue
+            jn = tuple(j for j in range(n_k) if assign[j] == 1)
+            jf = tuple(j for j in range(n_k) if assign[j] == 2)
+            cn, bn = side_best(0, jn)
+            if c + cn >= best_c:
+                continue
+            cf, bf = side_best(1, jf)
+            if c + cn + cf < best_c:
+                best_c = c + cn + cf
+                best_lab = {
+                    f"{self.near}_{_FOOT[b]}": cands[j] for j, b in zip(jn, bn, strict=True)
+                }
+                best_lab.update(
+                    {f"{self.far}_{_FOOT[b]}": cands[j] for j, b in zip(jf, bf, strict=True)}
+                )
+        out.update(best_lab)
+        return out
