@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 from telegait.gait.analyse import prepare_trajectories
-from telegait.gait.events import detect_events, find_plateaus, quantise
+from telegait.gait.events import detect_events, find_plateaus, kink_time_s, quantise
 from telegait.params import EventParams, GaitParams
 from walker import synthetic_walk
 
@@ -78,3 +78,19 @@ def test_event_method_is_validated():
         detect_events(
             np.arange(50) / 100, np.zeros(50), np.zeros(50), TABLE_I, method="x", contact_band_mm=30
         )
+
+
+@pytest.mark.parametrize("side", ["start", "stop"])
+def test_kink_of_a_point_coming_to_rest_or_starting_to_move(side):
+    # 100 Hz, 2 mm noise; the point moves at 1.5 m/s forward and 0.1 m/s down into the contact
+    # (or out of it) and is still on the other side: the breakpoint is recovered within 5 ms.
+    rng = np.random.default_rng(0)
+    t = np.arange(0, 0.6, 0.01)
+    t0 = 0.3037
+    s = np.maximum(t0 - t, 0) if side == "start" else np.maximum(t - t0, 0)
+    xyz = np.stack([1500 * s + 4000 * s**2, 0 * s, 100 * s], axis=1)
+    errors = []
+    for _ in range(20):
+        noisy = xyz + rng.normal(0, 2.0, xyz.shape)
+        errors.append(kink_time_s(t, noisy, t0 + 0.04, side) - t0)
+    assert np.max(np.abs(errors)) < 0.005

@@ -87,8 +87,8 @@ def test_foot_model_finds_the_simulated_rocker_points(normal_truth):
 
 @pytest.mark.xfail(
     strict=False,
-    reason="simulator with the lab-shaped swing ankle pitch: near-foot heel strikes 0-80 ms off, "
-    "far foot seen by its HEEL only (no foot frame); bench/results/events.md",
+    reason="the Alg. 6 plateau boundaries alone (no kink refinement): near-foot heel strikes "
+    "0-80 ms off, far foot seen by its HEEL only (no foot frame); bench/results/events.md",
 )
 def test_rigid_foot_events_are_close_to_the_truth_and_beat_the_marker_curves(normal_truth):
     traj = _trajectories(normal_truth)
@@ -100,6 +100,41 @@ def test_rigid_foot_events_are_close_to_the_truth_and_beat_the_marker_curves(nor
     assert np.median(np.abs(to)) <= 25.0
     # the marker's own toe curve rises from heel rise on: toe off far too early
     assert np.median(np.abs(to_m)) > 100.0 and np.median(np.abs(hs_m)) > 25.0
+
+
+def _default_errors_ms(tr):
+    from telegait.gait.analyse import _foot_events
+
+    traj = _trajectories(tr)
+    ev = _foot_events(traj, PipelineParams())
+    hs = np.concatenate(
+        [_errors_ms(ev[s].heel_strike_s, tr.heel_strike_s[s], tr.passes) for s in "RL"]
+    )
+    to = np.concatenate([_errors_ms(ev[s].toe_off_s, tr.toe_off_s[s], tr.passes) for s in "RL"])
+    return hs, to
+
+
+def test_default_heel_strikes_meet_the_goal_and_toe_offs_of_both_feet_are_found(normal_truth):
+    # Rocker-point kinks (3D two-segment fit); the far foot (HEEL only) is shifted by the offset
+    # measured on the near foot of the same walk, its toe off is heel rise + the near foot's
+    # interval. Seed 1, normal (default session): HS median 10.4 ms, all 15 within 33 ms; TO
+    # median 15.9 ms, 14 of 15 within 33 ms; 15 of the 18 true toe offs inside the passes are
+    # found (the Alg. 6 plateaus alone found the near foot's only).
+    hs, to = _default_errors_ms(normal_truth)
+    assert hs.size >= 15 and to.size >= 15
+    assert np.median(np.abs(hs)) <= 15.0 and np.mean(np.abs(hs) <= 33.0) >= 0.95
+    assert np.median(np.abs(to)) <= 20.0 and np.mean(np.abs(to) <= 33.0) >= 0.9
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason="toe offs about 10-20 ms early (the forefoot point starts moving smoothly; Catmull-Rom "
+    "resampling of 30 fps samples rounds the kink), so 95 % within 33 ms is not reached on all "
+    "walks; bench/results/events.md",
+)
+def test_default_toe_offs_meet_the_issue_goal(normal_truth):
+    _, to = _default_errors_ms(normal_truth)
+    assert np.median(np.abs(to)) <= 15.0 and np.mean(np.abs(to) <= 33.0) >= 0.95
 
 
 def _raw(tr, seed=1):

@@ -18,10 +18,18 @@ from telegait.gait.events import (
     contact_point_heights_mm,
     detect_events,
     fit_foot_model,
+    rocker_events,
+    rocker_points_xyz_mm,
 )
 from telegait.gait.gaps import fill_gaps
 from telegait.gait.kinematics import ANGLES, sagittal_angles_deg, segment_angles_rad
-from telegait.gait.passes import WalkingPass, Walkway, find_passes, outside_walkway_fraction
+from telegait.gait.passes import (
+    WalkingPass,
+    Walkway,
+    find_passes,
+    lateral_axis,
+    outside_walkway_fraction,
+)
 from telegait.gait.profile import (
     NORMATIVE_FILE,
     gait_profile_score_deg,
@@ -257,31 +265,29 @@ def _foot_events(tr: MarkerTrajectories, params: PipelineParams) -> dict[str, Fo
     """Events of both feet with ``params.gait.event_method`` (docs/gait.md, step 4)."""
     gp = params.gait
     heights = {s: (tr.height_mm(f"{s}_HEEL"), tr.height_mm(f"{s}_TOE")) for s in SIDES}
-    heights_m = dict(heights)
-    if gp.event_method == "alg6_foot":
-        feet = {s: (tr.marker(f"{s}_HEEL"), tr.marker(f"{s}_TOE")) for s in SIDES}
-        model = fit_foot_model(
-            tr.t_s,
-            list(feet.values()),
-            tr.floor_normal,
-            tr.floor_offset_mm,
-            params.events,
-            contact_band_mm=gp.contact_band_mm,
+    kw = dict(method=gp.event_method, contact_band_mm=gp.contact_band_mm)
+    if gp.event_method != "alg6_foot":
+        return {s: detect_events(tr.t_s, *heights[s], params.events, **kw) for s in SIDES}
+    feet = {s: (tr.marker(f"{s}_HEEL"), tr.marker(f"{s}_TOE")) for s in SIDES}
+    lat = lateral_axis(tr)
+    model = fit_foot_model(
+        tr.t_s,
+        list(feet.values()),
+        tr.floor_normal,
+        tr.floor_offset_mm,
+        params.events,
+        contact_band_mm=gp.contact_band_mm,
+        lateral=lat,
+    )
+    coarse, heel_pt, toe_pt, marker = {}, {}, {}, {}
+    for s in SIDES:
+        hh, th = contact_point_heights_mm(*feet[s], tr.floor_normal, tr.floor_offset_mm, model, lat)
+        coarse[s] = detect_events(
+            tr.t_s, _marker_fallback(hh, heights[s][0]), th, params.events, **kw
         )
-        heights = {}
-        for s in SIDES:
-            hh, th = contact_point_heights_mm(*feet[s], tr.floor_normal, tr.floor_offset_mm, model)
-            heights[s] = (_marker_fallback(hh, heights_m[s][0]), th)
-    return {
-        s: detect_events(
-            tr.t_s,
-            *heights[s],
-            params.events,
-            method=gp.event_method,
-            contact_band_mm=gp.contact_band_mm,
-        )
-        for s in SIDES
-    }
+        heel_pt[s], toe_pt[s] = rocker_points_xyz_mm(*feet[s], tr.floor_normal, model, lat)
+        marker[s] = detect_events(tr.t_s, heights[s][0], heights[s][0], params.events, **kw)
+    return rocker_events(tr.t_s, coarse, heel_pt, toe_pt, marker).events
 
 
 def _marker_fallback(

@@ -232,8 +232,14 @@ def foot_frame(
     heel_xyz_mm: NDArray[np.float64],
     toe_xyz_mm: NDArray[np.float64],
     floor_normal: NDArray[np.float64],
+    lateral: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Axes ``e1`` (heel to toe marker) and ``e2`` (up, in the vertical plane of e1), (K, 3) each.
+
+    With ``lateral`` (K, 3) (unit horizontal vectors across the walking direction), ``e1`` is
+    the heel-to-toe direction projected onto the sagittal plane: a TOE marker on the side of
+    the foot (the 5th metatarsal head) is offset laterally from the foot's long axis, which
+    otherwise tilts ``e1`` by a pitch-dependent amount and makes the frame non-rigid.
 
     Examples
     --------
@@ -243,6 +249,9 @@ def foot_frame(
     """
     n = np.asarray(floor_normal, dtype=np.float64)
     d = np.asarray(toe_xyz_mm, dtype=np.float64) - np.asarray(heel_xyz_mm, dtype=np.float64)
+    if lateral is not None:
+        lat = np.asarray(lateral, dtype=np.float64)
+        d = d - np.sum(d * lat, axis=-1, keepdims=True) * lat
     e1 = d / np.linalg.norm(d, axis=-1, keepdims=True)
     up = n - (e1 @ n)[:, None] * e1
     e2 = up / np.linalg.norm(up, axis=-1, keepdims=True)
@@ -298,10 +307,14 @@ def _window(t_s: NDArray[np.float64], lo_s: float, hi_s: float) -> NDArray[np.in
 
 
 def _foot_axes(
-    heel: NDArray[np.float64], toe: NDArray[np.float64], n: NDArray[np.float64], offset: float
+    heel: NDArray[np.float64],
+    toe: NDArray[np.float64],
+    n: NDArray[np.float64],
+    offset: float,
+    lateral: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], ...]:
     with np.errstate(invalid="ignore"):
-        e1, e2 = foot_frame(heel, toe, n)
+        e1, e2 = foot_frame(heel, toe, n, lateral)
     return e1, e2, heel @ n + offset, e1 @ n, e2 @ n
 
 
@@ -314,6 +327,7 @@ def fit_foot_model(
     *,
     contact_band_mm: float,
     n_iterations: int = 3,
+    lateral: NDArray[np.float64] | None = None,
 ) -> FootModel:
     """The heel and forefoot rocker points of the feet, shared by all ``feet`` (same markers).
 
@@ -341,6 +355,8 @@ def fit_foot_model(
     contact_band_mm : float
         As in :func:`detect_events`.
     n_iterations : int
+    lateral : ndarray of shape (K, 3), optional
+        Unit horizontal vectors across the walking direction (:func:`foot_frame`).
 
     Returns
     -------
@@ -369,7 +385,7 @@ def fit_foot_model(
                 f"feet must hold (heel_xyz_mm, toe_xyz_mm) of shape ({t_s.size}, 3), "
                 f"got {heel.shape} and {toe.shape}"
             )
-        e1, e2, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm)
+        e1, e2, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm, lateral)
         ps = [p for p in find_plateaus(heel_h, params) if p.start_locked and p.stop_locked]
         hs = [float(t_s[p.start]) for p in ps]
         rise, to = _initial_rise_and_toe_off(t_s, heel_h, toe, hs)
@@ -442,6 +458,7 @@ def contact_point_heights_mm(
     floor_normal: NDArray[np.float64],
     floor_offset_mm: float,
     model: FootModel,
+    lateral: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Heights of the heel and forefoot rocker points of ``model`` above the floor, mm.
 
@@ -452,6 +469,8 @@ def contact_point_heights_mm(
     floor_normal : ndarray of shape (3,)
     floor_offset_mm : float
     model : FootModel
+    lateral : ndarray of shape (K, 3), optional
+        As in :func:`foot_frame`.
 
     Returns
     -------
@@ -474,11 +493,44 @@ def contact_point_heights_mm(
             f"got {heel.shape} and {toe.shape}"
         )
     n = np.asarray(floor_normal, dtype=np.float64)
-    _, _, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm)
+    _, _, heel_h, e1_h, e2_h = _foot_axes(heel, toe, n, floor_offset_mm, lateral)
     return (
         _point_height_mm(heel_h, e1_h, e2_h, model.heel_point_mm),
         _point_height_mm(heel_h, e1_h, e2_h, model.toe_point_mm),
     )
+
+
+def rocker_points_xyz_mm(
+    heel_xyz_mm: NDArray[np.float64],
+    toe_xyz_mm: NDArray[np.float64],
+    floor_normal: NDArray[np.float64],
+    model: FootModel,
+    lateral: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """World positions (K, 3) of the heel and forefoot rocker points of ``model``, mm.
+
+    NaN where either marker is missing.
+
+    Examples
+    --------
+    >>> m = FootModel((50.0, 0.0), (250.0, -10.0), 0, 0)
+    >>> hp, tp = rocker_points_xyz_mm(np.array([[0, 0, 40.0]]), np.array([[200, 0, 40.0]]),
+    ...                               np.array([0, 0, 1.0]), m)
+    >>> hp.tolist(), tp.tolist()
+    ([[50.0, 0.0, 40.0]], [[250.0, 0.0, 30.0]])
+    """
+    heel = np.asarray(heel_xyz_mm, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        e1, e2 = foot_frame(heel, toe_xyz_mm, floor_normal, lateral)
+    (ha, hb), (ta, tb) = model.heel_point_mm, model.toe_point_mm
+    return heel + ha * e1 + hb * e2, heel + ta * e1 + tb * e2
+
+
+def _nearest_or_none(times: NDArray[np.float64], t: float, max_s: float) -> float | None:
+    if times.size == 0:
+        return None
+    i = int(np.argmin(np.abs(times - t)))
+    return float(times[i]) if abs(times[i] - t) <= max_s else None
 
 
 def _nearest(times: NDArray[np.float64], t: float, max_s: float) -> float:
@@ -708,3 +760,191 @@ def detect_events(
         heel_plateaus=tuple((p.start, p.stop) for p in heel_plateaus),
         toe_off_s=np.asarray(sorted(to), dtype=np.float64),
     )
+
+
+_KINK_SWING_S = 0.08
+_KINK_STANCE_S = 0.12
+_KINK_DEGREE = 2
+_KINK_SEARCH_S = (0.06, 0.03, 0.015)
+
+
+def kink_time_s(
+    t_s: NDArray[np.float64],
+    xyz_mm: NDArray[np.float64],
+    t_guess_s: float,
+    side: str,
+    *,
+    swing_s: float = _KINK_SWING_S,
+    stance_s: float = _KINK_STANCE_S,
+    degree: int = _KINK_DEGREE,
+) -> float | None:
+    """Sub-frame time a point comes to rest (``side="start"``) or starts moving (``"stop"``).
+
+    Two-segment model of the 3D trajectory: constant position ``c`` on the stance side of the
+    breakpoint ``t0`` and ``c + v s + a s**2`` on the swing side (``s`` = time from ``t0``, per
+    coordinate, ``v`` and ``a`` free), fitted by linear least squares to the samples from
+    ``swing_s`` before to ``stance_s`` after the current estimate (mirrored for ``"stop"``); the
+    ``t0`` minimising the residual on a 1 ms grid is the next estimate (three passes of
+    decreasing search width). Position is continuous at ``t0`` and the velocity jumps, so the
+    breakpoint is sharp where the point moves fast next to its contact (a heel or forefoot
+    rocker point, whose forward speed is 1-3 m/s 50 ms before a strike or after a lift-off).
+
+    Returns None when fewer than 4 samples lie on either side.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 0.4, 0.01)
+    >>> x = np.where(t < 0.2031, 2000 * (0.2031 - t) ** 2 + 800 * (0.2031 - t), 0.0)
+    >>> xyz = np.stack([x, 0 * t, 0 * t], axis=1)
+    >>> round(kink_time_s(t, xyz, 0.25, "start"), 3)
+    0.203
+    """
+    if side not in ("start", "stop"):
+        raise ValueError(f"side must be 'start' or 'stop', got {side!r}")
+    t_s = np.asarray(t_s, dtype=np.float64)
+    p = np.asarray(xyz_mm, dtype=np.float64)
+    ok = np.all(np.isfinite(p), axis=1)
+    sign = 1.0 if side == "start" else -1.0
+    tc = float(t_guess_s)
+    for search in _KINK_SEARCH_S:
+        if side == "start":
+            sel = ok & (t_s >= tc - swing_s - search) & (t_s <= tc + stance_s)
+        else:
+            sel = ok & (t_s >= tc - stance_s) & (t_s <= tc + swing_s + search)
+        tt, pp = t_s[sel], p[sel]
+        best, best_t0 = np.inf, None
+        for t0 in np.arange(tc - search, tc + search + 1e-9, 0.001):
+            s = np.maximum(sign * (t0 - tt), 0.0)
+            n_swing = np.count_nonzero(s > 0)
+            if n_swing < 4 or tt.size - n_swing < 4:
+                continue
+            design = np.stack([s**k for k in range(degree + 1)], axis=1)
+            _, res, rank, _ = np.linalg.lstsq(design, pp, rcond=None)
+            if rank < degree + 1:
+                continue
+            rss = float(np.sum(res)) if res.size else 0.0
+            if rss < best:
+                best, best_t0 = rss, float(t0)
+        if best_t0 is None:
+            return None
+        tc = best_t0
+    return tc
+
+
+_KINK_MAX_SHIFT_S = 0.1
+
+
+def _seen_around(t_s: NDArray[np.float64], xyz: NDArray[np.float64], t: float) -> bool:
+    """Whether the point is measured on both sides of ``t`` (within 60 ms)."""
+    ok = np.all(np.isfinite(xyz), axis=1)
+    before = ok & (t_s >= t - 0.06) & (t_s < t)
+    after = ok & (t_s >= t) & (t_s <= t + 0.06)
+    return bool(np.count_nonzero(before) >= 4 and np.count_nonzero(after) >= 4)
+
+
+def _refined(
+    t_s: NDArray[np.float64], xyz: NDArray[np.float64], t: float, side: str
+) -> float | None:
+    if not (np.isfinite(t) and _seen_around(t_s, xyz, t)):
+        return None
+    k = kink_time_s(t_s, xyz, t, side)
+    return k if k is not None and abs(k - t) <= _KINK_MAX_SHIFT_S else None
+
+
+@dataclass(frozen=True)
+class RockerEvents:
+    """Events of both feet refined on the rocker points' 3D trajectories (:func:`rocker_events`).
+
+    ``events`` per side; ``hs_marker_offset_s`` the median (rocker-point HS - HEEL-marker HS)
+    applied to strikes seen by the HEEL marker alone; ``rise_to_toe_off_s`` the median (toe off
+    - HEEL-marker heel rise) of stances whose toe off is seen, both feet pooled (each foot uses
+    its own when it has 3 such stances), added to the heel rise of the others (None where fewer
+    than 3 stances gave both); ``n_inferred_toe_off`` per side.
+    """
+
+    events: dict[str, FootEvents]
+    hs_marker_offset_s: float | None
+    rise_to_toe_off_s: float | None
+    n_inferred_toe_off: dict[str, int]
+
+
+def rocker_events(
+    t_s: NDArray[np.float64],
+    coarse: dict[str, FootEvents],
+    heel_point_xyz_mm: dict[str, NDArray[np.float64]],
+    toe_point_xyz_mm: dict[str, NDArray[np.float64]],
+    marker_events: dict[str, FootEvents],
+) -> RockerEvents:
+    """Heel strikes and toe offs timed at the kinks of the rocker points' 3D trajectories.
+
+    Each coarse event (Alg. 6 on the rocker-point heights, :func:`detect_events`) is refined by
+    :func:`kink_time_s`: a heel strike where the heel rocker point comes to rest, a toe off
+    where the forefoot rocker point starts moving. Where the foot frame is missing (the far foot
+    of a side view is seen by its HEEL marker alone), the strike is the one of the HEEL marker's
+    own height curve (``marker_events``, same method), shifted by the median offset between the
+    two estimates on the strikes where both exist (same walk); the toe off is the HEEL marker's
+    heel rise (the end of its plateau) plus the median interval from heel rise to the
+    rocker-point toe off on the stances of that foot (else of both feet) where both exist. A
+    heel rise without an Alg. 6 toe off seeds the toe-off search at the forefoot point's first
+    sample faster than 300 mm/s. Without such stances the events are
+    left out (never invented). Refinements moving an event by more than 100 ms are discarded.
+    """
+    hs_pt: dict[str, list[float | None]] = {}
+    hs_mk: dict[str, list[float | None]] = {}
+    for s, ev in coarse.items():
+        hs_pt[s] = [_refined(t_s, heel_point_xyz_mm[s], t, "start") for t in ev.heel_strike_s]
+        mk = marker_events[s].heel_strike_s
+        hs_mk[s] = [_nearest_or_none(mk, float(t), 0.1) for t in ev.heel_strike_s]
+    diffs = [p - m for s in coarse for p, m in zip(hs_pt[s], hs_mk[s], strict=True) if p and m]
+    offset = float(np.median(diffs)) if len(diffs) >= 3 else None
+    # Toe offs seen on the forefoot point: the Alg. 6 ones, and after each heel rise without
+    # one, the first sample where the point moves faster than _TOE_SPEED_MM_S.
+    to_seen: dict[str, list[float]] = {}
+    for s, ev in coarse.items():
+        guesses = [float(t) for t in ev.toe_off_s]
+        pt = toe_point_xyz_mm[s]
+        speed = np.linalg.norm(np.gradient(pt, t_s, axis=0), axis=1)
+        for r in marker_events[s].heel_rise_s:
+            if not np.isfinite(r) or any(r < g < r + 0.4 for g in guesses):
+                continue
+            fast = np.flatnonzero((t_s > r) & (t_s < r + 0.4) & (speed > _TOE_SPEED_MM_S))
+            if fast.size:
+                guesses.append(float(t_s[fast[0]]))
+        found = [_refined(t_s, pt, g, "stop") for g in guesses]
+        to_seen[s] = sorted({round(k, 4) for k in found if k is not None})
+    intervals: dict[str, list[float]] = {}
+    for s in coarse:
+        intervals[s] = []
+        for r in marker_events[s].heel_rise_s:
+            later = [t for t in to_seen[s] if r < t < r + 0.4]
+            if np.isfinite(r) and later:
+                intervals[s].append(later[0] - r)
+    pooled = [x for v in intervals.values() for x in v]
+    interval = float(np.median(pooled)) if len(pooled) >= 3 else None
+    events, n_inferred = {}, {}
+    for s, ev in coarse.items():
+        hs = []
+        for t, p, m in zip(ev.heel_strike_s, hs_pt[s], hs_mk[s], strict=True):
+            if p is not None:
+                hs.append(p)
+            elif m is not None and offset is not None:
+                hs.append(m + offset)
+            else:
+                hs.append(float(t))
+        to = list(to_seen[s])
+        n_inferred[s] = 0
+        # the foot's own interval (a hemiparetic side differs), else both feet's
+        own = float(np.median(intervals[s])) if len(intervals[s]) >= 3 else interval
+        if own is not None:
+            for r in marker_events[s].heel_rise_s:
+                if not np.isfinite(r) or any(r < t < r + 0.4 for t in to):
+                    continue
+                to.append(float(r + own))
+                n_inferred[s] += 1
+        events[s] = FootEvents(
+            heel_strike_s=np.asarray(hs, dtype=np.float64),
+            heel_rise_s=ev.heel_rise_s,
+            heel_plateaus=ev.heel_plateaus,
+            toe_off_s=np.asarray(sorted(to), dtype=np.float64),
+        )
+    return RockerEvents(events, offset, interval, n_inferred)

@@ -101,6 +101,29 @@ def _smooth(t_s: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.floa
         return np.where(den[:, None] > 0.5, num / den[:, None], np.nan)
 
 
+def lateral_axis(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
+    """Unit horizontal vector across the walking direction per sample (F, 3).
+
+    From the smoothed pelvis velocity in the floor plane; where the pelvis is slower than
+    50 mm/s or unseen, interpolated from the walking samples (all NaN if the subject never walks).
+    The sign is arbitrary (it is used as an axis).
+    """
+    t = trajectories.t_s
+    n = trajectories.floor_normal
+    p = horizontal(_smooth(t, pelvis_mm(trajectories)), n)
+    v = np.gradient(p, t, axis=0) if t.size > 1 else np.zeros_like(p)
+    speed = np.linalg.norm(v, axis=1)
+    ok = np.isfinite(speed) & (speed > 50.0)
+    out = np.full((t.size, 3), np.nan)
+    if not ok.any():
+        return out
+    lat = np.cross(n, v[ok] / speed[ok, None])
+    k = np.arange(t.size)
+    idx = np.flatnonzero(ok)
+    out = np.stack([np.interp(k, idx, lat[:, j]) for j in range(3)], axis=1)
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
 def find_passes(
     trajectories: MarkerTrajectories,
     *,
