@@ -20,6 +20,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
 from telegait.mocap.camera import CameraModel
 from telegait.recording import Codec, RecordingHeader, RecordingWriter, open_recording
 from telegait.recording.header import CameraParams

@@ -2,12 +2,13 @@ import json
 from itertools import pairwise
 
 import numpy as np
+from walker import STANCE, synthetic_walk
+
 from telegait.gait.analyse import analyse_trajectories
 from telegait.gait.passes import Walkway
 from telegait.gait.report import PIPELINE_VERSION, GaitReport
 from telegait.gait.trajectories import MarkerTrajectories
 from telegait.params import GaitParams, PipelineParams
-from walker import STANCE, synthetic_walk
 
 
 def _report(seed=0, **kw):

@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
+from walker import synthetic_walk
+
 from telegait.gait.analyse import prepare_trajectories
 from telegait.gait.events import detect_events, find_plateaus, kink_time_s, quantise
 from telegait.params import EventParams, GaitParams
-from walker import synthetic_walk
 
 TABLE_I = EventParams()
 TEXT = EventParams(left_clip_rate=0.33, right_clip_rate=0.33)

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from telegait.gait.gaps import fill_gaps, find_gaps
 from telegait.gait.resample import resample
 

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from telegait.gait.kinematics import sagittal_angles_deg
 from telegait.gait.trajectories import MarkerTrajectories, TrajectoryError
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from telegait.gait.analyse import prepare_trajectories
 from telegait.gait.events import detect_events
 from telegait.gait.spatiotemporal import stable_position_mm

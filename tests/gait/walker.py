@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
 from telegait.gait.trajectories import MarkerTrajectories
 
 MARKER_MM = 10.0

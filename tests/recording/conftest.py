@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from telegait.recording import RecordingHeader, RecordingWriter
 from telegait.recording.header import CameraParams, Device, Phase, Subject
 

@@ -3,6 +3,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+
 from telegait.mocap.camera import mirrored
 from telegait.recording import (
     FrameCountMismatchError,

@@ -3,6 +3,7 @@ import pytest
 from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_typestore
+
 from telegait.recording import (
     FrameCountMismatchError,
     FrameShapeError,

@@ -1,4 +1,5 @@
 import pytest
+
 from telegait.simulate import RealismConfig, SessionConfig, simulate_session
 
 

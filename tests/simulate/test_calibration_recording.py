@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from telegait.simulate import CalibrationConfig, CalibrationTruth, simulate_calibration
 
 

@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+
 from telegait.simulate import SessionConfig, simulate_session
 from telegait.simulate.angles import sagittal_angles
 

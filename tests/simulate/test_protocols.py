@@ -1,4 +1,5 @@
 import pytest
+
 from telegait.protocols import ProtocolError, load_protocol
 
 

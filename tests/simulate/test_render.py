@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from telegait.mocap.camera import project_points
 from telegait.simulate import SessionConfig, SessionTruth, simulate_session
 from telegait.simulate.sensor import MIN_DEPTH_MM
