@@ -28,15 +28,18 @@ setup_python() {
 }
 
 setup_system() {
-  # The browser tests drive Debian's Chromium (never a downloaded browser).
-  if ! command -v chromium >/dev/null; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-      echo "==> installing chromium from Debian's packages" >&2
-      apt-get update -qq && apt-get install -y -qq chromium chromium-driver >/dev/null
-    else
-      echo "error: the browser tests need Debian's chromium: sudo apt-get install chromium chromium-driver" >&2
-      exit 1
-    fi
+  # Debian packages the tests use: Chromium for the browser tests (never a downloaded browser)
+  # and docker-compose to validate docker-compose.yml.
+  local missing=()
+  command -v chromium >/dev/null || missing+=(chromium chromium-driver)
+  command -v docker-compose >/dev/null || missing+=(docker-compose)
+  [ ${#missing[@]} -eq 0 ] && return
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "==> installing ${missing[*]} from Debian's packages" >&2
+    apt-get update -qq && apt-get install -y -qq "${missing[@]}" >/dev/null
+  else
+    echo "error: the tests need: sudo apt-get install ${missing[*]}" >&2
+    exit 1
   fi
 }
 

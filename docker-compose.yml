@@ -5,12 +5,7 @@ x-telegait: &telegait
   image: telegait:latest
   build:
     context: .
-    dockerfile_inline: |
-      FROM python:3.11-slim
-      WORKDIR /app
-      COPY backend backend
-      COPY migrations migrations
-      RUN pip install --no-cache-dir -e "backend[server]"
+    dockerfile: Dockerfile
   environment:
     TELEGAIT_SERVER__ENVIRONMENT: production
     TELEGAIT_SERVER__SECRET_KEY: ${TELEGAIT_SECRET_KEY:?set TELEGAIT_SECRET_KEY}
