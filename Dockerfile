@@ -14,6 +14,6 @@ COPY backend backend
 COPY migrations migrations
 RUN pip install --no-cache-dir "./backend[server]"
 COPY --from=dashboard /src/frontend/dist /app/frontend/dist
-ENV TELEGAIT_DASHBOARD_DIR=/app/frontend/dist
+ENV TELEGAIT_SERVER__DASHBOARD_DIR=/app/frontend/dist
 EXPOSE 8000
 CMD ["telegait", "serve", "--host", "0.0.0.0", "--workers", "0"]

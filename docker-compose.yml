@@ -13,7 +13,7 @@ x-telegait: &telegait
     TELEGAIT_SERVER__QUEUE_URL: redis://redis:6379/0
     TELEGAIT_SERVER__BLOB_URL: s3://telegait/blobs
     TELEGAIT_SERVER__S3_ENDPOINT_URL: http://minio:9000
-    TELEGAIT_MIGRATIONS_DIR: /app/migrations
+    TELEGAIT_SERVER__MIGRATIONS_DIR: /app/migrations
     AWS_ACCESS_KEY_ID: telegait
     AWS_SECRET_ACCESS_KEY: telegait-minio-secret
   depends_on:

@@ -49,8 +49,15 @@ class ServerSettings(BaseModel):
     job_retry_backoff_s: float = Field(5.0, ge=0, description="Doubles with every attempt")
     sweep_interval_s: float = Field(5.0, gt=0)
     pipeline: str = Field(
-        "telegait.gait.analyse:analyse_recording",
+        "telegait.server.analyses.gait_pipeline:analyse_recording",
         description="module:function that analyses one recording (docs/service.md)",
+    )
+    dashboard_dir: Path | None = Field(
+        None,
+        description="The built dashboard to serve at /; default the repository's frontend/dist",
+    )
+    migrations_dir: Path | None = Field(
+        None, description="Alembic's migrations folder; default the repository's migrations/"
     )
 
 

@@ -57,7 +57,7 @@ def server_env(tmp: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("TELEGAIT_")}
     env["TELEGAIT_DATA_DIR"] = str(tmp)
     env["TELEGAIT_SERVER__ENVIRONMENT"] = "test"
-    env["TELEGAIT_DASHBOARD_DIR"] = str(DIST)
+    env["TELEGAIT_SERVER__DASHBOARD_DIR"] = str(DIST)
     return env
 
 

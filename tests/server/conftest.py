@@ -223,3 +223,9 @@ def live_client(live_ctx) -> Iterator[TestClient]:
 def live_clinic(live_client, live_ctx) -> Clinic:
     with session_scope(live_ctx.sessionmaker) as s:
         return Clinic(live_client, s, "Live")
+
+
+@pytest.fixture
+def other_clinic_live(live_client, live_ctx) -> Clinic:
+    with session_scope(live_ctx.sessionmaker) as s:
+        return Clinic(live_client, s, "Gamma")

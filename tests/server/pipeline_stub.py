@@ -1,7 +1,8 @@
-"""A stand-in for the recording-level analysis until ``telegait.gait.analyse.analyse_recording``
-exists: the recording is really read, the trajectories come from the kinematic walker of
-tests/gait (its stride time set by the recording's frame count) and ``analyse_trajectories``
-is the real gait analysis.
+"""A fast stand-in for the server's pipeline (telegait.server.analyses.gait_pipeline): the
+recording is really read, the trajectories come from the kinematic walker of tests/gait (its
+stride time set by the recording's frame count) and ``analyse_trajectories`` is the real gait
+analysis. ``calibrate_recording`` counts the frames (a header ``patient={"fail": ...}`` makes
+it refuse with that reason).
 
 Test hooks through the environment: ``TELEGAIT_TEST_GATE_DIR`` makes the call write
 ``started-<pid>`` there and wait for a ``release`` file (for the kill -9 tests);
@@ -24,7 +25,7 @@ from telegait.recording import open_recording
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "gait"))
 from walker import synthetic_walk
 
-__all__ = ["PIPELINE_VERSION", "analyse_recording", "stride_time_s_for"]
+__all__ = ["PIPELINE_VERSION", "analyse_recording", "calibrate_recording", "stride_time_s_for"]
 
 
 def stride_time_s_for(n_frames: int) -> float:
@@ -42,7 +43,16 @@ def _gate() -> None:
         time.sleep(0.05)
 
 
-def analyse_recording(recording_path, calibration_path, model):
+def calibrate_recording(calibration_path):
+    with open_recording(calibration_path) as rec:
+        fail = rec.header.patient.get("fail")
+        n_frames = rec.n_frames
+    if fail:
+        raise ValueError(fail)
+    return {"stub_scene": True, "n_frames": n_frames}
+
+
+def analyse_recording(recording_path, scene, model):
     with open_recording(recording_path) as rec:
         n_frames = rec.n_frames
         fail = rec.header.patient.get("fail")
@@ -53,5 +63,5 @@ def analyse_recording(recording_path, calibration_path, model):
                            stride_time_s=stride_time_s_for(n_frames))  # fmt: skip
     report = analyse_trajectories(tr, subject="stub")
     version = (model or {}).get("version", 0)
-    new_model = {"version": version + 1, "calibrated": calibration_path is not None}
+    new_model = {"version": version + 1, "calibrated": scene is not None}
     return report, new_model, tr

@@ -127,12 +127,80 @@ def test_distributed_workers_finish_a_job_exactly_once_after_a_kill_9(tmp_path, 
         drop_pg_database(db_url)
 
 
-def test_end_to_end_with_the_real_analysis(tmp_path):
-    """Needs ``telegait.gait.analyse.analyse_recording`` and the simulator (other helpers)."""
-    analyse = pytest.importorskip("telegait.gait.analyse")
-    if not hasattr(analyse, "analyse_recording"):
-        pytest.skip(
-            "telegait.gait.analyse.analyse_recording (recording -> report) does not "
-            "exist yet; the server calls it through TELEGAIT_SERVER__PIPELINE"
-        )
-    pytest.skip("enable once the real pipeline and simulate_session are in place")
+def _simulated(dest, sim) -> None:
+    from telegait.recording import RecordingWriter
+
+    if dest.exists():
+        return
+    part = dest.with_suffix(".part")
+    with RecordingWriter(part, sim.header, fsync=False) as w:
+        for frame in sim.frames():
+            w.write_frame(frame.timestamp_us, frame.ir, frame.depth_mm)
+    part.rename(dest)
+
+
+@pytest.fixture(scope="session")
+def simulated_home(request, tmp_path_factory):
+    """A short simulated calibration and session (seeded: kept in pytest's cache between runs,
+    rendering them takes tens of seconds)."""
+    from telegait.simulate import (
+        CalibrationConfig,
+        SessionConfig,
+        simulate_calibration,
+        simulate_session,
+    )
+
+    cache = getattr(request.config, "cache", None)
+    folder = cache.mkdir("telegait-server-sim-v1") if cache else tmp_path_factory.mktemp("sim")
+    cal, ses = folder / "calibration.tgr", folder / "session.tgr"
+    _simulated(cal, simulate_calibration(CalibrationConfig(empty_s=0.4, placing_s=0.6,
+                                                           still_s=0.5)))  # fmt: skip
+    _simulated(ses, simulate_session(SessionConfig(static_s=1.0, n_passes=1, end_stand_s=0)))
+    return cal, ses
+
+
+def test_end_to_end_with_the_real_analysis(tmp_path, simulated_home):
+    """The default pipeline (telegait.server.analyses.gait_pipeline) on simulated recordings:
+    the scene is calibrated once, the session analysed; whatever the report's status, it is
+    stored with its reasons and a clinician can read them (gait numbers are the gait
+    package's tests' business)."""
+    cal_path, session_path = simulated_home
+    port = free_port()
+    env = server_env(tmp_path)
+    del env["TELEGAIT_SERVER__PIPELINE"]
+    log = tmp_path / "serve.log"
+    proc = start(["serve", "--port", str(port), "--workers", "1"], env, log)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        wait_healthy(base, proc, log)
+        with httpx.Client(base_url=base, timeout=60) as client:
+            db_url = f"sqlite:///{tmp_path / 'server' / 'telegait.db'}"
+            headers, pid, token = bootstrap(client, db_url)
+            cal = upload(client, token, cal_path, kind="calibration")
+            assert wait_job(client, headers, cal["job_id"], timeout_s=120)["state"] == "succeeded"
+            scene = client.get(f"/api/v1/patients/{pid}/scene", headers=headers).json()
+            assert scene["calibration_error"] is None, scene
+            assert scene["calibration"]["format"] == "telegait-scene/1"
+            assert 2500 < scene["calibration"]["walking_line_length_mm"] < 6000
+            done = upload(client, token, session_path)
+            job = wait_job(client, headers, done["job_id"], timeout_s=120)
+            assert job["state"] == "succeeded", job
+            sessions = client.get(f"/api/v1/patients/{pid}/sessions", headers=headers,
+                                  params={"kind": "session"}).json()  # fmt: skip
+            item = sessions["items"][0]
+            analysis = client.get(f"/api/v1/analyses/{item['analysis_id']}", headers=headers)
+            assert analysis.status_code == 200
+            a = analysis.json()
+            assert a["status"] in ("ok", "insufficient", "failed")
+            assert item["analysis_status"] == a["status"] == a["report"]["status"]
+            assert a["pipeline_version"] == a["report"]["pipeline_version"]
+            if a["status"] != "ok":
+                assert a["report"]["reasons"] and all(
+                    isinstance(r, str) and len(r) > 10 for r in a["report"]["reasons"]
+                )
+            trend = client.get(f"/api/v1/patients/{pid}/trends", headers=headers,
+                               params={"parameter": "walking_speed_m_s"}).json()  # fmt: skip
+            assert [p["analysis_id"] for p in trend["points"]] == [a["id"]]
+            assert [p["status"] for p in trend["points"]] == [a["status"]]
+    finally:
+        stop(proc)

@@ -97,3 +97,30 @@ def test_fhir_bundle_has_one_observation_per_gait_parameter(live_client, live_cl
     assert all(o["subject"]["reference"] == f"Patient/{pid}" for o in obs.values())
     assert set(obs) <= {"walking-speed", "step-length", "cadence", "double-support",
                         "step-length-asymmetry"}  # fmt: skip
+
+
+def test_the_agent_reads_only_its_own_patients_progress(live_client, live_clinic, live_ctx,
+                                                        analysed, tmp_path):  # fmt: skip
+    pid, ids = analysed
+    other = live_clinic.patient(ref="p-2", name="Bo Other")
+    other_token = live_clinic.pair(other)
+    mine_token = live_clinic.pair(pid, name="hall")
+    h = live_clinic.clinician
+    reports = [live_client.get(f"/api/v1/analyses/{i}", headers=h).json() for i in ids]
+    r = live_client.get("/api/v1/ingest/progress",
+                        headers={"Authorization": f"Bearer {mine_token}"})  # fmt: skip
+    assert r.status_code == 200, r.text
+    items = r.json()["items"]
+    newest_first = sorted(reports, key=lambda a: a["recorded_at"], reverse=True)
+    assert [i["walking_speed_m_s"] for i in items] == [a["walking_speed_m_s"] for a in newest_first]
+    assert [i["step_length_m"] for i in items] == pytest.approx(
+        [a["step_length_mm"] / 1000 for a in newest_first])  # fmt: skip
+    assert all(i["walking_speed_m_s"] > 0.3 for i in items)
+    empty = live_client.get("/api/v1/ingest/progress",
+                            headers={"Authorization": f"Bearer {other_token}"})  # fmt: skip
+    assert empty.status_code == 200 and empty.json() == {"items": []}
+    clinician = live_client.get("/api/v1/ingest/progress", headers=h)
+    assert clinician.status_code == 401
+    one = live_client.get("/api/v1/ingest/progress", params={"limit": 1},
+                          headers={"Authorization": f"Bearer {mine_token}"})  # fmt: skip
+    assert len(one.json()["items"]) == 1

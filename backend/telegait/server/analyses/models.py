@@ -36,6 +36,9 @@ class Analysis(IdMixin, CreatedMixin, Base):
         doc="The report as the pipeline produced it, kept when a clinician corrects it"
     )
     trajectories_blob_key: Mapped[str | None] = mapped_column(String(300))
+    revision: Mapped[int] = mapped_column(
+        default=0, server_default="0", doc="0: as the pipeline produced it; n: after n corrections"
+    )
     current: Mapped[bool] = mapped_column(default=True, doc="Latest pipeline version")
 
 
@@ -58,3 +61,6 @@ class Correction(IdMixin, CreatedMixin, Base):
     user_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("users.id"))
     action: Mapped[str] = mapped_column(String(30))
     payload: Mapped[dict[str, Any]]
+    revision: Mapped[int] = mapped_column(
+        default=0, server_default="0", doc="The report revision this correction produced"
+    )

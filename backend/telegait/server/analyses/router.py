@@ -6,16 +6,20 @@ import uuid
 from typing import Annotated
 
 import numpy as np
-from fastapi import APIRouter, Query, Request, Response
+from fastapi import APIRouter, Path, Query, Request, Response
 
 from telegait.server.analyses import exports
 from telegait.server.analyses import service as analyses_service
 from telegait.server.analyses.schemas import (
     AnalysisOut,
     AnalysisSummary,
+    CorrectionIn,
+    CorrectionOut,
     CurveOut,
     CurvesOut,
     ExportFormat,
+    ProgressItem,
+    ProgressOut,
     ReprocessIn,
     ReprocessOut,
     SubjectModelOut,
@@ -23,19 +27,22 @@ from telegait.server.analyses.schemas import (
     TrendOut,
     TrendPoint,
 )
-from telegait.server.core.deps import Admin, Ctx, DbSession, ReadReports
+from telegait.server.core.deps import Admin, Ctx, DbSession, Device, ReadReports, WriteReports
 from telegait.server.core.errors import errors
 from telegait.server.patients import service as patients_service
 
 router = APIRouter(prefix="/api/v1", tags=["analyses"])
+agent = APIRouter(prefix="/api/v1/ingest", tags=["ingest"])
 
 _MEDIA = {"csv": "text/csv", "json": "application/json", "c3d": "application/octet-stream",
           "trc": "text/plain"}  # fmt: skip
 
 
-def _out(a) -> AnalysisOut:
-    return AnalysisOut(**AnalysisSummary.model_validate(a).model_dump(), report=a.report,
-                       corrected=a.original_report is not None)  # fmt: skip
+def _out(a, report: dict | None = None, revision: int | None = None) -> AnalysisOut:
+    return AnalysisOut(**AnalysisSummary.model_validate(a).model_dump(),
+                       report=a.report if report is None else report,
+                       corrected=a.original_report is not None,
+                       revision=a.revision if revision is None else revision)  # fmt: skip
 
 
 @router.get("/patients/{patient_id}/analyses", operation_id="analyses_list",
@@ -91,6 +98,49 @@ def get_analysis(analysis_id: uuid.UUID, principal: ReadReports, session: DbSess
             session=session, principal=principal, analysis_id=analysis_id, action="analysis.read"
         )
     )
+
+
+@router.post("/analyses/{analysis_id}/corrections", operation_id="analyses_correct",
+             response_model=AnalysisOut, status_code=201,
+             responses=errors(401, 403, 404, 409, 422))  # fmt: skip
+def correct_analysis(
+    analysis_id: uuid.UUID, body: CorrectionIn, principal: WriteReports, session: DbSession
+) -> AnalysisOut:
+    """Reject a stride, or move or delete a gait event: the report is recomputed from its
+    strides as a new revision; the original and every correction (who, when, what) are kept.
+    409 when the correction does not apply (no such stride or event, events out of order)."""
+    payload = body.model_dump(exclude={"action"})
+    return _out(analyses_service.correct(session=session, principal=principal,
+                                         analysis_id=analysis_id, action=body.action,
+                                         payload=payload))  # fmt: skip
+
+
+@router.get("/analyses/{analysis_id}/corrections", operation_id="analyses_corrections",
+            response_model=list[CorrectionOut], responses=errors(401, 403, 404, 422))  # fmt: skip
+def list_corrections(
+    analysis_id: uuid.UUID, principal: ReadReports, session: DbSession
+) -> list[CorrectionOut]:
+    """The clinicians' corrections of this analysis, oldest first."""
+    a = analyses_service.read_analysis(
+        session=session, principal=principal, analysis_id=analysis_id, action="analysis.corrections"
+    )
+    rows = analyses_service.list_corrections(session=session, analysis=a)
+    return [CorrectionOut.model_validate(c) for c in rows]
+
+
+@router.get("/analyses/{analysis_id}/revisions/{revision}", operation_id="analyses_revision",
+            response_model=AnalysisOut, responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_revision(
+    analysis_id: uuid.UUID, revision: Annotated[int, Path(ge=0, le=100_000)],
+    principal: ReadReports, session: DbSession,
+) -> AnalysisOut:  # fmt: skip
+    """The report at a revision: 0 is the pipeline's original, n after the first n corrections
+    (the key numbers of the summary are the current revision's)."""
+    a = analyses_service.read_analysis(
+        session=session, principal=principal, analysis_id=analysis_id, action="analysis.revision"
+    )
+    report = analyses_service.report_at_revision(session=session, analysis=a, revision=revision)
+    return _out(a, report=report, revision=revision)
 
 
 @router.get("/analyses/{analysis_id}/curves", operation_id="analyses_curves",
@@ -200,3 +250,18 @@ def reprocess(body: ReprocessIn, principal: Admin, session: DbSession, ctx: Ctx)
         only_outdated=body.only_outdated, actor=principal,
     )  # fmt: skip
     return ReprocessOut(pipeline_version=version, n_jobs=n)
+
+
+@agent.get("/progress", operation_id="ingest_progress", response_model=ProgressOut,
+           responses=errors(401, 422, 429))  # fmt: skip
+def agent_progress(
+    device: Device, session: DbSession, limit: Annotated[int, Query(ge=1, le=100)] = 20
+) -> ProgressOut:
+    """The device's patient's own recent results (walking speed, step length), newest first."""
+    rows = analyses_service.progress_for_device(session=session, device=device, limit=limit)
+    return ProgressOut(items=[
+        ProgressItem(recorded_at=a.recorded_at, status=a.status,
+                     walking_speed_m_s=a.walking_speed_m_s,
+                     step_length_m=None if a.step_length_mm is None else a.step_length_mm / 1000)
+        for a in rows
+    ])  # fmt: skip

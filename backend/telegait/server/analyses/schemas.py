@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import datetime as dt
 import uuid
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -32,6 +32,46 @@ class AnalysisSummary(BaseModel):
 class AnalysisOut(AnalysisSummary):
     report: dict[str, Any] = Field(description="The full GaitReport (telegait.gait.report)")
     corrected: bool
+    revision: int = Field(description="0 as the pipeline produced it; n after n corrections")
+
+
+class RejectStrideIn(Strict):
+    action: Literal["reject_stride"]
+    stride_index: int = Field(ge=0, le=100_000, description="Index into report.strides")
+    reason: str = Field(min_length=1, max_length=500)
+
+
+class MoveEventIn(Strict):
+    action: Literal["move_event"]
+    side: Literal["R", "L"]
+    event: Literal["heel_strike", "toe_off"]
+    at_s: float = Field(ge=0, le=86_400, description="The event's time in the report, s")
+    to_s: float = Field(ge=0, le=86_400, description="Its corrected time, s")
+    reason: str | None = Field(None, max_length=500)
+
+
+class DeleteEventIn(Strict):
+    action: Literal["delete_event"]
+    side: Literal["R", "L"]
+    event: Literal["heel_strike", "toe_off"]
+    at_s: float = Field(ge=0, le=86_400, description="The event's time in the report, s")
+    reason: str | None = Field(None, max_length=500)
+
+
+CorrectionIn = Annotated[RejectStrideIn | MoveEventIn | DeleteEventIn,
+                         Field(discriminator="action")]  # fmt: skip
+
+
+class CorrectionOut(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+    id: uuid.UUID
+    analysis_id: uuid.UUID
+    user_id: uuid.UUID
+    created_at: dt.datetime
+    action: str
+    payload: dict[str, Any]
+    revision: int = Field(description="The report revision this correction produced")
 
 
 class TrendPoint(BaseModel):
@@ -85,6 +125,17 @@ class ReprocessIn(Strict):
 class ReprocessOut(BaseModel):
     pipeline_version: str
     n_jobs: int
+
+
+class ProgressItem(BaseModel):
+    recorded_at: dt.datetime
+    status: str = Field(description="ok, insufficient or failed")
+    walking_speed_m_s: float | None
+    step_length_m: float | None = Field(description="Mean step length of both sides, m")
+
+
+class ProgressOut(BaseModel):
+    items: list[ProgressItem] = Field(description="The patient's sessions, newest first")
 
 
 ExportFormat = Literal["csv", "json", "c3d", "trc"]

@@ -11,18 +11,21 @@ from sqlalchemy import select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from telegait.server.analyses.models import Analysis, SubjectModel
+from telegait.server.analyses import corrections
+from telegait.server.analyses.gait_pipeline import failed_report
+from telegait.server.analyses.models import Analysis, Correction, SubjectModel
 from telegait.server.analyses.pipeline import (
+    Pipeline,
     load_pipeline,
     trajectories_from_npz,
     trajectories_to_npz,
 )
 from telegait.server.audit import service as audit_service
 from telegait.server.core.context import ServerContext
-from telegait.server.core.errors import BadRequest, NotFound
-from telegait.server.core.security import Principal
+from telegait.server.core.errors import BadRequest, Conflict, Forbidden, NotFound
+from telegait.server.core.security import DevicePrincipal, Principal
 from telegait.server.patients import service as patients_service
-from telegait.server.recordings.models import Recording
+from telegait.server.recordings.models import Recording, Scene
 
 KEY_COLUMNS = (
     "walking_speed_m_s", "cadence_steps_min", "step_length_mm", "stride_length_mm",
@@ -65,10 +68,13 @@ def latest_model(*, session: Session, patient_id: uuid.UUID) -> SubjectModel | N
 
 def analyse(
     ctx: ServerContext, *, session: Session, recording: Recording, path: Path,
-    calibration_path: Path | None, force: bool = False,
+    pipeline: Pipeline, scene: Scene | None, force: bool = False,
 ) -> Analysis:  # fmt: skip
-    """Run the pipeline on a recording unless its analysis for this version exists."""
-    func, version = load_pipeline(ctx.config.settings.pipeline)
+    """Run the pipeline on a recording unless its analysis for this version exists.
+
+    A scene whose calibration failed gives a failed report with the calibration's reason.
+    """
+    version = pipeline.version
     existing = session.scalar(
         select(Analysis).where(Analysis.recording_id == recording.id,
                                Analysis.pipeline_version == version)
@@ -76,7 +82,14 @@ def analyse(
     if existing is not None and not force:
         return existing
     model = latest_model(session=session, patient_id=recording.patient_id)
-    report, new_model, trajectories = func(path, calibration_path, model.data if model else None)
+    if scene is not None and scene.calibration is None:
+        reason = (f"the home's scene calibration failed ({scene.calibration_error}); "
+                  "record the calibration again")  # fmt: skip
+        report, new_model, trajectories = failed_report(reason), None, None
+    else:
+        report, new_model, trajectories = pipeline.analyse(
+            path, scene.calibration if scene else None, model.data if model else None
+        )
     report_json = report.model_dump(mode="json")
     analysis = existing or Analysis(
         id=uuid.uuid4(),
@@ -86,7 +99,7 @@ def analyse(
     )
     analysis.recorded_at = recording.recorded_at or recording.created_at
     analysis.status = report.status
-    analysis.report, analysis.original_report = report_json, None
+    analysis.report, analysis.original_report, analysis.revision = report_json, None, 0
     for name, value in key_numbers(report_json).items():
         setattr(analysis, name, value)
     if trajectories is not None:
@@ -152,6 +165,73 @@ def list_analyses(
     audit_service.record(session=session, actor=principal, action="analysis.list",
                          patient_id=patient_id, detail={"n": len(rows)})  # fmt: skip
     return rows
+
+
+def progress_for_device(*, session: Session, device: DevicePrincipal, limit: int) -> list[Analysis]:
+    """The device's own patient's latest analyses (the agent's progress screen), audited."""
+    rows = list(session.scalars(
+        select(Analysis).where(Analysis.patient_id == device.patient_id,
+                               Analysis.current.is_(True))
+        .order_by(Analysis.recorded_at.desc(), Analysis.id).limit(limit)
+    ))  # fmt: skip
+    audit_service.record(session=session, actor=device, action="analysis.progress",
+                         patient_id=device.patient_id, detail={"n": len(rows)})  # fmt: skip
+    return rows
+
+
+def _set_report(analysis: Analysis, report: dict[str, Any]) -> None:
+    analysis.report, analysis.status = report, report["status"]
+    for name, value in key_numbers(report).items():
+        setattr(analysis, name, value)
+
+
+def correct(
+    *, session: Session, principal: Principal, analysis_id: uuid.UUID, action: str,
+    payload: dict[str, Any],
+) -> Analysis:  # fmt: skip
+    """Apply a clinician's correction: the original report is kept, the corrected one becomes
+    the next revision, the correction is recorded (who, when, what) and audited."""
+    if principal.kind != "user":
+        raise Forbidden("corrections are made by a clinician, not an API key")
+    analysis = session.get(Analysis, analysis_id, with_for_update=True)
+    if analysis is None:
+        raise NotFound("no such analysis")
+    patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
+                                 patient_id=analysis.patient_id)  # fmt: skip
+    try:
+        report = corrections.apply(analysis.report, action, payload)
+    except corrections.CorrectionError as exc:
+        raise Conflict(str(exc)) from None
+    if analysis.original_report is None:
+        analysis.original_report = analysis.report
+    _set_report(analysis, report)
+    analysis.revision += 1
+    session.add(Correction(analysis_id=analysis.id, user_id=principal.id, action=action,
+                           payload=payload, revision=analysis.revision))  # fmt: skip
+    audit_service.record(session=session, actor=principal, action=f"analysis.correct.{action}",
+                         patient_id=analysis.patient_id, resource_type="analysis",
+                         resource_id=analysis.id, detail=payload)  # fmt: skip
+    session.flush()
+    return analysis
+
+
+def list_corrections(*, session: Session, analysis: Analysis) -> list[Correction]:
+    return list(session.scalars(
+        select(Correction).where(Correction.analysis_id == analysis.id)
+        .order_by(Correction.revision)
+    ))  # fmt: skip
+
+
+def report_at_revision(*, session: Session, analysis: Analysis, revision: int) -> dict[str, Any]:
+    """The report after the first ``revision`` corrections (0: the pipeline's), replayed."""
+    if not 0 <= revision <= analysis.revision:
+        raise NotFound(f"no revision {revision}: the analysis has 0..{analysis.revision}")
+    if revision == analysis.revision:
+        return analysis.report
+    report = analysis.original_report or analysis.report
+    for c in list_corrections(session=session, analysis=analysis)[:revision]:
+        report = corrections.apply(report, c.action, c.payload)
+    return report
 
 
 def _lookup(report: dict[str, Any], path: str) -> float | None:
@@ -221,7 +301,7 @@ def reprocess(
     from telegait.server.jobs import service as jobs_service
     from telegait.server.patients.models import Patient
 
-    _, version = load_pipeline(ctx.config.settings.pipeline)
+    version = load_pipeline(ctx.config.pipeline).version
     if patient_id is not None and clinic_id is not None:
         patients_service.get_patient(session=session, clinic_id=clinic_id, patient_id=patient_id)
     q = (

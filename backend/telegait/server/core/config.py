@@ -22,6 +22,7 @@ class ServerConfig:
     database_url: str
     blob_url: str
     queue_url: str
+    pipeline: str
 
     @property
     def secret_key(self) -> bytes:
@@ -44,4 +45,5 @@ def resolve(settings: Settings | None = None) -> ServerConfig:
         database_url=server.database_url or f"sqlite:///{base / 'telegait.db'}",
         blob_url=server.blob_url or (base / "blobs").as_uri(),
         queue_url=server.queue_url or f"sqlite:///{base / 'queue.db'}",
+        pipeline=server.pipeline,
     )

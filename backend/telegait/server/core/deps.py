@@ -19,13 +19,19 @@ def get_ctx(request: Request) -> ServerContext:
 
 
 def get_session(request: Request) -> Iterator[Session]:
-    """One transaction per request: committed when the route returns, rolled back on error."""
+    """One transaction per request: committed when the route returns, rolled back on error.
+
+    Scoped to the route function (``scope="function"``): the commit happens before the
+    response is sent. With FastAPI's default ("request") it ran after, so a client's next
+    request could arrive before the commit and miss what the answer said exists, and a failed
+    commit was never reported.
+    """
     with session_scope(request.app.state.ctx.sessionmaker) as session:
         yield session
 
 
 Ctx = Annotated[ServerContext, Depends(get_ctx)]
-DbSession = Annotated[Session, Depends(get_session)]
+DbSession = Annotated[Session, Depends(get_session, scope="function")]
 
 
 def _bearer(authorization: str | None) -> str | None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from alembic import command
@@ -11,15 +10,14 @@ from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy.engine import Connection
 
+from telegait.config import get_settings
 from telegait.server.core.db import make_engine
 
 
 def migrations_dir() -> Path:
-    """The repository's ``migrations/`` (override with ``TELEGAIT_MIGRATIONS_DIR``)."""
-    env = os.environ.get("TELEGAIT_MIGRATIONS_DIR")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[4] / "migrations"
+    """The repository's ``migrations/`` (``TELEGAIT_SERVER__MIGRATIONS_DIR`` overrides it)."""
+    configured = get_settings().server.migrations_dir
+    return configured or Path(__file__).resolve().parents[4] / "migrations"
 
 
 def alembic_config(url: str, connection: Connection | None = None) -> Config:

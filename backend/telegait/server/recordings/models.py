@@ -6,7 +6,7 @@ import datetime as dt
 import uuid
 from typing import Any
 
-from sqlalchemy import BigInteger, ForeignKey, String, UniqueConstraint
+from sqlalchemy import BigInteger, ForeignKey, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from telegait.server.core.db import Base, CreatedMixin, IdMixin
@@ -50,3 +50,10 @@ class Scene(IdMixin, CreatedMixin, Base):
     patient_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("patients.id"), index=True)
     recording_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("recordings.id"), unique=True)
     data: Mapped[dict[str, Any]]
+    calibration: Mapped[dict[str, Any] | None] = mapped_column(
+        doc="The pipeline's scene calibration (telegait-scene/1 JSON), computed once"
+    )
+    calibration_error: Mapped[str | None] = mapped_column(Text)
+    calibration_version: Mapped[str | None] = mapped_column(
+        String(40), doc="Pipeline version that computed calibration or calibration_error"
+    )

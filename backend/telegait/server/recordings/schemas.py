@@ -96,4 +96,9 @@ class SceneOut(BaseModel):
     id: uuid.UUID
     recording_id: uuid.UUID
     created_at: dt.datetime
-    data: dict
+    data: dict = Field(description="What the calibration recording says (header, frames)")
+    calibration: dict | None = Field(
+        description="The scene calibration (telegait-scene/1: floor plane, walking line, depth "
+        "correction), None if it failed"
+    )
+    calibration_error: str | None = Field(description="Why the recording gave no calibration")

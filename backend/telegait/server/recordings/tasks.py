@@ -10,7 +10,7 @@ from sqlalchemy.orm import Session
 
 from telegait.recording import open_recording
 from telegait.server.analyses import service as analyses_service
-from telegait.server.analyses.pipeline import PipelineUnavailable
+from telegait.server.analyses.pipeline import Pipeline, PipelineUnavailable, load_pipeline
 from telegait.server.core.context import ServerContext
 from telegait.server.jobs.models import Job
 from telegait.server.recordings import service as recordings_service
@@ -34,37 +34,56 @@ def index_recording(recording: Recording, path: Path) -> None:
     return header
 
 
+def calibrate(pipeline: Pipeline, scene: Scene, path: Path) -> None:
+    """Store the pipeline's calibration of the scene (or why there is none), once per version.
+
+    A recording that gives no calibration is not a job failure: the reason is kept and every
+    session of this set-up reports it.
+    """
+    if scene.calibration_version == pipeline.version:
+        return
+    try:
+        scene.calibration, scene.calibration_error = pipeline.calibrate(path), None
+    except ValueError as exc:
+        scene.calibration, scene.calibration_error = None, str(exc)
+    scene.calibration_version = pipeline.version
+
+
 def process(ctx: ServerContext, *, session: Session, job: Job) -> None:
-    """``recordings.process``: index the recording; a calibration becomes the patient's scene,
-    a session is analysed with the latest scene and subject model."""
+    """``recordings.process``: index the recording; a calibration becomes the patient's scene
+    (calibrated once), a session is analysed with the latest scene and subject model."""
     from telegait.server.jobs.worker import JobFailure
 
     recording = session.get(Recording, uuid.UUID(str(job.recording_id)))
     if recording is None or recording.state != "complete":
         raise JobFailure("the recording is not completely uploaded")
     force = bool(job.args.get("force"))
+    try:
+        pipeline = load_pipeline(ctx.config.pipeline)
+    except PipelineUnavailable as exc:
+        raise JobFailure(str(exc)) from None
     with tempfile.TemporaryDirectory(prefix="telegait-job-") as tmp:
         path = Path(tmp) / "recording.tgr"
         ctx.blobs.download_file(recording.blob_key, path)
         header = index_recording(recording, path)
         if recording.kind == "calibration":
-            if session.query(Scene).filter_by(recording_id=recording.id).first() is None:
-                session.add(Scene(patient_id=recording.patient_id, recording_id=recording.id,
-                                  data={"header": header.model_dump(mode="json"),
-                                        "n_frames": recording.n_frames}))  # fmt: skip
+            scene = session.query(Scene).filter_by(recording_id=recording.id).first()
+            if scene is None:
+                scene = Scene(patient_id=recording.patient_id, recording_id=recording.id,
+                              data={"header": header.model_dump(mode="json"),
+                                    "n_frames": recording.n_frames})  # fmt: skip
+                session.add(scene)
+            calibrate(pipeline, scene, path)
             session.flush()
             return
         scene = recordings_service.latest_scene(session=session, patient_id=recording.patient_id)
-        calibration = None
-        if scene is not None:
-            calibration = Path(tmp) / "calibration.tgr"
+        if scene is not None and scene.calibration_version != pipeline.version:
+            cal_path = Path(tmp) / "calibration.tgr"
             ctx.blobs.download_file(session.get(Recording, scene.recording_id).blob_key,
-                                    calibration)  # fmt: skip
-        try:
-            analyses_service.analyse(ctx, session=session, recording=recording, path=path,
-                                     calibration_path=calibration, force=force)  # fmt: skip
-        except PipelineUnavailable as exc:
-            raise JobFailure(str(exc)) from None
+                                    cal_path)  # fmt: skip
+            calibrate(pipeline, scene, cal_path)
+        analyses_service.analyse(ctx, session=session, recording=recording, path=path,
+                                 pipeline=pipeline, scene=scene, force=force)  # fmt: skip
 
 
 ACTORS = {"recordings.process": process}

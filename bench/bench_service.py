@@ -1,0 +1,367 @@
+"""Processing-service benchmark: ingest, dashboard reads, processing (loopback only).
+
+    python bench/bench_service.py            # writes bench/results/service.md
+
+1. Ingest: 20 simulated agents upload concurrently (one paired device each, 2 recordings of
+   60 Kinect-sized frames); throughput (MB/s) and p95 latency of one part PUT.
+2. Reads: 200 patients x 50 sessions seeded directly in PostgreSQL (analyses rows carrying a
+   real GaitReport of the gait analysis); 20 concurrent readers of the dashboard's main reads
+   (patient list, a trend, a report), p50/p95 per read; goal p95 < 100 ms.
+3. Processing: sessions per minute with 1 and with 2 worker processes (stub pipeline:
+   tests/server/pipeline_stub.py, real trajectory analysis on a kinematic walker).
+
+Needs PostgreSQL at 127.0.0.1:5432 (a fresh database is created and dropped) and Redis at
+127.0.0.1:6379 (db 12). Every phase is bounded in count and time.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import httpx
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests" / "server"))
+sys.path.insert(0, str(REPO / "tests" / "gait"))
+
+from conftest import create_pg_database, drop_pg_database  # noqa: E402
+from live import bootstrap, free_port, server_env, start, stop, wait_healthy  # noqa: E402
+
+from telegait.recording import RecordingHeader, RecordingWriter, iter_parts  # noqa: E402
+from telegait.recording.header import CameraParams  # noqa: E402
+from telegait.server.core import migrate  # noqa: E402
+
+N_AGENTS, RECORDINGS_PER_AGENT, FRAMES = 20, 2, 60
+N_PATIENTS, SESSIONS_PER_PATIENT = 200, 50
+N_READERS, READS_PER_READER = 20, 60
+PHASE_TIMEOUT_S = 300.0
+REDIS_URL = "redis://127.0.0.1:6379/12"
+
+
+def p(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else float("nan")
+
+
+def write_kinect_recording(path: Path, seed: int) -> Path:
+    """60 frames of 512 x 424 IR and depth (noise, so the codec has real work)."""
+    camera = CameraParams(width=512, height=424, fx=365.0, fy=365.0, cx=256.0, cy=212.0)
+    rng = np.random.default_rng(seed)
+    with RecordingWriter(path, RecordingHeader(kind="session", camera=camera), fsync=False,
+                         frames_per_chunk=30) as w:  # fmt: skip
+        for i in range(FRAMES):
+            ir = rng.poisson(800, (424, 512)).astype(np.uint16)
+            depth = (2500 + rng.normal(0, 3, (424, 512))).astype(np.uint16)
+            w.write_frame(i * 33333, ir, depth)
+    return path
+
+
+def pair(client: httpx.Client, headers: dict, n: int) -> list[str]:
+    tokens = []
+    for i in range(n):
+        r = client.post("/api/v1/patients", headers=headers,
+                        json={"ref": f"agent-{i}", "display_name": f"Agent {i}"})  # fmt: skip
+        pid = r.json()["id"]
+        code = client.post(f"/api/v1/patients/{pid}/pairing-codes", headers=headers).json()["code"]
+        tokens.append(
+            client.post(
+                "/api/v1/pairing/exchange", json={"code": code, "device_name": f"d{i}"}
+            ).json()["token"]
+        )
+    return tokens
+
+
+def agent_upload(base: str, token: str, paths: list[Path], latencies: list[float]) -> tuple:
+    """One agent: every recording part by part, then finish; (bytes, job ids)."""
+    auth = {"Authorization": f"Bearer {token}"}
+    sent, jobs = 0, []
+    with httpx.Client(base_url=base, timeout=60) as c:
+        for path in paths:
+            parts = list(iter_parts(path))
+            c.post("/api/v1/ingest/recordings", headers=auth,
+                   json={"recording_uid": parts[0].recording_id, "kind": "session"})  # fmt: skip
+            for part in parts:
+                t0 = time.perf_counter()
+                r = c.put(f"/api/v1/ingest/recordings/{part.recording_id}/parts/{part.kind}/"
+                          f"{part.index}", content=part.data,
+                          headers={**auth, "X-Content-SHA256": part.sha256,
+                                   "Content-Type": "application/octet-stream"})  # fmt: skip
+                latencies.append(time.perf_counter() - t0)
+                r.raise_for_status()
+                sent += len(part.data)
+            r = c.post(f"/api/v1/ingest/recordings/{parts[0].recording_id}/finish", headers=auth)
+            r.raise_for_status()
+            jobs.append(r.json()["job_id"])
+    return sent, jobs
+
+
+def bench_ingest(base: str, tokens: list[str], tmp: Path, batch: int) -> tuple[dict, list[str]]:
+    paths = {
+        i: [
+            write_kinect_recording(tmp / f"a{i}-{batch}-{k}.tgr", seed=1000 * batch + 10 * i + k)
+            for k in range(RECORDINGS_PER_AGENT)
+        ]
+        for i in range(len(tokens))
+    }
+    latencies: list[float] = []
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(len(tokens)) as pool:
+        results = list(pool.map(lambda i: agent_upload(base, tokens[i], paths[i], latencies),
+                                range(len(tokens))))  # fmt: skip
+    wall = time.perf_counter() - t0
+    total = sum(r[0] for r in results)
+    return (
+        {"agents": len(tokens), "recordings": sum(len(v) for v in paths.values()),
+         "mb": total / 1e6, "wall_s": wall, "mb_s": total / 1e6 / wall,
+         "parts": len(latencies), "p50_ms": 1000 * p(latencies, 50),
+         "p95_ms": 1000 * p(latencies, 95)},
+        [j for r in results for j in r[1]],
+    )  # fmt: skip
+
+
+def wait_jobs(db_url: str, job_ids: list[str], timeout_s: float) -> float:
+    from sqlalchemy import create_engine, text
+
+    engine = create_engine(db_url)
+    ids = [uuid.UUID(j) for j in job_ids]
+    t0 = time.perf_counter()
+    try:
+        while time.perf_counter() - t0 < timeout_s:
+            with engine.connect() as c:
+                done = c.execute(
+                    text(
+                        "SELECT count(*) FROM jobs WHERE id = ANY(:ids) AND state IN "
+                        "('succeeded', 'failed')"
+                    ),
+                    {"ids": ids},
+                ).scalar()
+            if done == len(ids):
+                return time.perf_counter() - t0
+            time.sleep(0.2)
+    finally:
+        engine.dispose()
+    raise TimeoutError(f"{len(job_ids)} jobs not done in {timeout_s} s")
+
+
+def bench_processing(env: dict, db_url: str, job_ids: list[str], n_workers: int, log: Path) -> dict:
+    procs = [start(["worker"], env, log) for _ in range(n_workers)]
+    try:
+        wall = wait_jobs(db_url, job_ids, PHASE_TIMEOUT_S)
+    finally:
+        for proc in procs:
+            stop(proc)
+    return {"workers": n_workers, "sessions": len(job_ids), "wall_s": wall,
+            "per_min": 60 * len(job_ids) / wall}  # fmt: skip
+
+
+def seed_reads(db_url: str, clinic_name: str) -> None:
+    """200 patients x 50 analyses (real reports, varied numbers) straight into the database."""
+    from pipeline_stub import analyse_recording  # noqa: F401  (walker on sys.path)
+    from sqlalchemy import create_engine, insert, select
+    from walker import synthetic_walk
+
+    from telegait.gait.analyse import analyse_trajectories
+    from telegait.server.accounts.models import Clinic
+    from telegait.server.analyses.models import Analysis
+    from telegait.server.analyses.service import key_numbers
+    from telegait.server.devices.models import Device
+    from telegait.server.patients.models import Patient
+    from telegait.server.recordings.models import Recording
+
+    reports = []
+    for k in range(5):
+        tr, _ = synthetic_walk(np.random.default_rng(k), duration_s=8.0, noise_mm=1.0,
+                               stride_time_s=0.95 + 0.03 * k)  # fmt: skip
+        reports.append(analyse_trajectories(tr, subject="bench").model_dump(mode="json"))
+    engine = create_engine(db_url)
+    now = dt.datetime.now(dt.UTC)
+    with engine.begin() as c:
+        clinic_id = c.execute(select(Clinic.id).where(Clinic.name == clinic_name)).scalar_one()
+        for i in range(N_PATIENTS):
+            pid = uuid.uuid4()
+            c.execute(
+                insert(Patient).values(
+                    id=pid,
+                    clinic_id=clinic_id,
+                    ref=f"seed-{i:03d}",
+                    display_name=f"Seeded {i:03d}",
+                    created_at=now,
+                )
+            )
+            device = uuid.uuid4()
+            c.execute(insert(Device).values(id=device, patient_id=pid,
+                                            name="seed", token_hash=uuid.uuid4().hex,
+                                            created_at=now))  # fmt: skip
+            recs, rows = [], []
+            for j in range(SESSIONS_PER_PATIENT):
+                rid, when = uuid.uuid4(), now - dt.timedelta(days=SESSIONS_PER_PATIENT - j)
+                recs.append(dict(id=rid, patient_id=pid, device_id=device, uid=uuid.uuid4().hex,
+                                 kind="session", state="complete", received_bytes=0,
+                                 recorded_at=when, created_at=when))  # fmt: skip
+                report = reports[(i + j) % len(reports)]
+                rows.append(dict(id=uuid.uuid4(), recording_id=rid, patient_id=pid,
+                                 pipeline_version="bench", recorded_at=when, status="ok",
+                                 report=report, current=True, created_at=when, revision=0,
+                                 **key_numbers(report)))  # fmt: skip
+            c.execute(insert(Recording), recs)
+            c.execute(insert(Analysis), rows)
+    engine.dispose()
+
+
+def bench_reads(base: str, headers: dict) -> dict:
+    with httpx.Client(base_url=base, timeout=30) as c:
+        patients = c.get("/api/v1/patients", headers=headers, params={"limit": 200}).json()
+        seeded = [x["id"] for x in patients["items"] if x["ref"].startswith("seed-")]
+        analyses = {
+            pid: [a["id"] for a in c.get(f"/api/v1/patients/{pid}/analyses", headers=headers,
+                                         params={"limit": 50}).json()]
+            for pid in seeded[:20]
+        }  # fmt: skip
+    reads = {
+        "patient list (50)": lambda c, k: c.get("/api/v1/patients", headers=headers,
+                                                params={"limit": 50, "offset": 50 * (k % 4)}),
+        "trend (50 points)": lambda c, k: c.get(
+            f"/api/v1/patients/{seeded[k % len(seeded)]}/trends", headers=headers,
+            params={"parameter": "walking_speed_m_s"}),
+        "report (45 kB)": lambda c, k: c.get(
+            f"/api/v1/analyses/{analyses[seeded[k % 20]][k % 50]}", headers=headers),
+    }  # fmt: skip
+    latencies: dict[str, list[float]] = {name: [] for name in reads}
+    lock = threading.Lock()
+
+    def reader(r: int) -> None:
+        with httpx.Client(base_url=base, timeout=30) as c:
+            for k in range(READS_PER_READER):
+                name = list(reads)[(r + k) % len(reads)]
+                t0 = time.perf_counter()
+                resp = reads[name](c, r * READS_PER_READER + k)
+                dt_s = time.perf_counter() - t0
+                resp.raise_for_status()
+                with lock:
+                    latencies[name].append(dt_s)
+
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(N_READERS) as pool:
+        list(pool.map(reader, range(N_READERS)))
+    wall = time.perf_counter() - t0
+    n = sum(len(v) for v in latencies.values())
+    return {
+        "wall_s": wall,
+        "rps": n / wall,
+        "n": n,
+        "reads": {k: (len(v), 1000 * p(v, 50), 1000 * p(v, 95)) for k, v in latencies.items()},
+    }
+
+
+def machine() -> tuple[str, str]:
+    uname = subprocess.run(["uname", "-a"], capture_output=True, text=True).stdout.strip()
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return uname, f"{cpu} ({os.cpu_count()} logical CPUs)"
+
+
+def main() -> int:
+    import redis
+
+    redis.Redis.from_url(REDIS_URL).flushdb()
+    db_url = create_pg_database()
+    tmp = Path(tempfile.mkdtemp(prefix="telegait-bench-"))
+    procs = []
+    try:
+        migrate.upgrade(db_url)
+        env = server_env(tmp, database_url=db_url, queue_url=REDIS_URL,
+                         device_rate_per_s="10000", device_burst="10000")  # fmt: skip
+        port = free_port()
+        base = f"http://127.0.0.1:{port}"
+        api = start(["serve", "--port", str(port), "--workers", "0", "--no-migrate"], env,
+                    tmp / "api.log")  # fmt: skip
+        procs.append(api)
+        wait_healthy(base, api, tmp / "api.log")
+        with httpx.Client(base_url=base, timeout=30) as client:
+            headers, _, _ = bootstrap(client, db_url)
+            tokens = pair(client, headers, N_AGENTS)
+        print("ingest ...", flush=True)
+        ingest, jobs_1 = bench_ingest(base, tokens, tmp, 0)
+        print(ingest, flush=True)
+        print("processing, 1 worker ...", flush=True)
+        proc_1 = bench_processing(env, db_url, jobs_1, 1, tmp / "worker.log")
+        print(proc_1, flush=True)
+        _, jobs_2 = bench_ingest(base, tokens, tmp, 1)
+        print("processing, 2 workers ...", flush=True)
+        proc_2 = bench_processing(env, db_url, jobs_2, 2, tmp / "worker.log")
+        print(proc_2, flush=True)
+        print("seeding 200 x 50 ...", flush=True)
+        t0 = time.perf_counter()
+        seed_reads(db_url, "E2E")
+        seed_s = time.perf_counter() - t0
+        print("reads ...", flush=True)
+        reads = bench_reads(base, headers)
+        print(reads, flush=True)
+    finally:
+        for proc in procs:
+            stop(proc)
+        drop_pg_database(db_url)
+    uname, cpu = machine()
+    lines = [
+        "# Processing-service benchmark",
+        "",
+        f"`python bench/bench_service.py`, {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M UTC}",
+        "",
+        f"- Machine: `{uname}`",
+        f"- CPU: {cpu}",
+        "- API: one uvicorn process (`telegait serve --workers 0`), PostgreSQL 127.0.0.1, Redis "
+        "queue, local blob folder; clients on loopback. Other work may share the machine.",
+        "",
+        "## Ingest",
+        f"{ingest['agents']} agents at once, {ingest['recordings']} recordings of {FRAMES} frames "
+        f"512 x 424 (IR + depth), {ingest['parts']} parts, {ingest['mb']:.0f} MB.",
+        "",
+        "| throughput | wall | part PUT p50 | part PUT p95 |",
+        "|---|---|---|---|",
+        f"| {ingest['mb_s']:.1f} MB/s | {ingest['wall_s']:.1f} s | {ingest['p50_ms']:.0f} ms "
+        f"| {ingest['p95_ms']:.0f} ms |",
+        "",
+        "## Dashboard reads",
+        f"{N_PATIENTS} patients x {SESSIONS_PER_PATIENT} sessions seeded ({seed_s:.0f} s), "
+        f"{N_READERS} concurrent readers, {reads['n']} requests, {reads['rps']:.0f} req/s. "
+        "Each read also writes its audit event. Goal: p95 < 100 ms.",
+        "",
+        "| read | n | p50 | p95 | goal met |",
+        "|---|---|---|---|---|",
+        *[f"| {k} | {n} | {p50:.0f} ms | {p95:.0f} ms | {'yes' if p95 < 100 else 'no'} |"
+          for k, (n, p50, p95) in reads["reads"].items()],
+        "",
+        "## Processing (stub pipeline: real trajectory analysis of a kinematic walker)",
+        "",
+        "| workers | sessions | wall | sessions/min |",
+        "|---|---|---|---|",
+        *[f"| {r['workers']} | {r['sessions']} | {r['wall_s']:.1f} s | {r['per_min']:.0f} |"
+          for r in (proc_1, proc_2)],
+        "",
+        f"Speed-up of 2 workers over 1: {proc_2['per_min'] / proc_1['per_min']:.2f}x. The real "
+        "pipeline (motion capture of every frame) was not measured here.",
+    ]  # fmt: skip
+    out = REPO / "bench" / "results" / "service.md"
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
