@@ -575,7 +575,8 @@ class GaitParams(_Frozen):
         pattern="^(alg6|alg6_contact|alg6_foot)$",
         meaning="Event timing: 'alg6' = crossing of the inflection level, 'alg6_contact' = "
         "Alg. 6 plateaus of the markers with floor-contact extrapolation, 'alg6_foot' = Alg. 6 "
-        "on the heights of the foot's heel and forefoot rocker points (rigid foot model)",
+        "on the heights of the foot's heel and forefoot rocker points (rigid foot model), "
+        "re-timed at the kinks of their 3D trajectories",
         source="docs/gait.md: the most accurate of the three on simulated walks",
     )
     contact_band_mm: float = _param(
