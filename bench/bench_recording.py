@@ -1,10 +1,9 @@
 """Size and single-core speed of the native recording codecs against raw and 16-bit PNG.
 
 Run: ``python bench/bench_recording.py`` (writes ``bench/results/recording.md``).
-Frames come from ``telegait.simulate`` when it imports, else from the synthetic scene
-below (floor, wall and a walking body at 1-4.5 m, depth noise 1.5-5 mm growing with
-distance, zeros at the edges and under markers; IR 1e2-1e4 with shot noise and saturated
-marker blobs). Decode is measured end to end through ``open_recording().iter_frames()``
+Frames are 150 walking frames of a simulated session (``telegait.simulate``, default
+realism: sensor noise, flying pixels, saturated markers). Decode is measured end to end
+through ``open_recording().iter_frames()``
 (checksums included), pinned to one core.
 """
 
@@ -21,61 +20,23 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from telegait.mocap.camera import CameraModel
-from telegait.recording import Codec, RecordingHeader, RecordingWriter, open_recording
-from telegait.recording.header import CameraParams
+from telegait.recording import Codec, RecordingWriter, open_recording
+from telegait.simulate import SessionConfig, simulate_session
 
 N_FRAMES = 150
 H, W = 424, 512
 RESULTS = Path(__file__).parent / "results" / "recording.md"
 
 
-def synthetic_frames(n_frames: int, rng: np.random.Generator):
-    """(timestamp_us, ir, depth_mm) of a person walking across a room."""
-    r, c = np.mgrid[0:H, 0:W].astype(np.float64)
-    floor_mm = 1300 + 3200 * np.clip((H - r) / (H * 0.55), 0, 1) ** 1.6
-    base_mm = np.where(r > H * 0.45, np.minimum(floor_mm, 4400.0), 4400.0)
-    reflectivity = 0.6 + 0.4 * np.cos(c / 70.0) * np.cos(r / 55.0)
-    for i in range(n_frames):
-        depth = base_mm.copy()
-        centre = 60 + (i * 3) % (W - 120)
-        body = (np.abs(c - centre) < 35 + 10 * np.sin(r / 40.0)) & (r > 50) & (r < 390)
-        depth[body] = 2600 + 40 * np.cos((c[body] - centre) / 25.0)
-        sigma_mm = 1.5 + 3.5 * (depth - 1000) / 3500
-        depth_mm = depth + rng.normal(0.0, 1.0, depth.shape) * sigma_mm
-        ir_mean = np.clip(4e9 / depth**2 * reflectivity, 100, 10000)
-        ir = rng.poisson(ir_mean).astype(np.float64)
-        edge = (c < 4) | (c > W - 5) | (rng.random(depth.shape) < 0.005)
-        depth_mm[edge] = 0
-        for _ in range(12):
-            mc, mr = centre + rng.integers(-30, 31), rng.integers(70, 380)
-            blob = (c - mc) ** 2 + (r - mr) ** 2 < 6
-            ir[blob], depth_mm[blob] = 65535, 0
-        yield (
-            i * 33333,
-            np.clip(ir, 0, 65535).astype(np.uint16),
-            np.clip(depth_mm, 0, 65535).astype(np.uint16),
-        )
-
-
 def load_frames():
-    try:
-        from telegait.simulate import SessionConfig, simulate_session
-    except ImportError:
-        rng = np.random.default_rng(7)
-        header = RecordingHeader(camera=CameraParams.from_model(CameraModel.kinect_v2_default()))
-        return (
-            "synthetic scene (telegait.simulate not available)",
-            header,
-            list(synthetic_frames(N_FRAMES, rng)),
-        )
+    """150 consecutive walking frames of a simulated session (default realism)."""
     sim = simulate_session(SessionConfig(seed=1))
-    frames = []
-    for frame in sim.frames():
-        frames.append((frame.timestamp_us, frame.ir, frame.depth_mm))
-        if len(frames) == N_FRAMES:
-            break
-    return "telegait.simulate session, seed 1", sim.header, frames
+    walk = next(p for p in sim.header.phases if p.name == "walk")
+    frames = [sim.render_frame(i) for i in range(walk.start_frame, walk.start_frame + N_FRAMES)]
+    header = sim.header.model_copy(update={"phases": ()})
+    source = f"telegait.simulate session seed 1, walking frames {walk.start_frame}-"
+    source += f"{walk.start_frame + N_FRAMES - 1}"
+    return source, header, [(f.timestamp_us, f.ir, f.depth_mm) for f in frames]
 
 
 def bench_native(tmp: Path, header, frames, codec: Codec) -> dict:
