@@ -43,7 +43,7 @@ cv2.setNumThreads(1)
 
 
 # Markers whose offset from the skin is across the viewing ray (on top of the shoulder,
-# behind the heel): the radius correction along the ray does not apply to them.
+# behind the heel): seen edge-on, they get the silhouette correction (locate.py).
 EDGE = ("SHO", "HEEL")
 
 
@@ -228,7 +228,8 @@ def main() -> None:
         "(LocateParams.depth_scale, depth_bias_mm); uncorrected, every 3D error grows by "
         "~30 mm at 3 m. Alg. 3 cluster mode 'normal' for every blob (the core has no labels). "
         "'facing' = HIP, KNEE, ANKLE, TOE (offset from the skin towards the camera); SHO and "
-        "HEEL sit on top of / behind the body (offset across the viewing ray).",
+        "HEEL sit on top of / behind the body (offset across the viewing ray; the silhouette "
+        "correction of locate.silhouette_markers places them behind the skin beside them).",
         "",
         "## Default realism",
         "",

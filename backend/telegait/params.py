@@ -192,6 +192,51 @@ class LocateParams(_Frozen):
         source="not in the paper: 25 mm spheres sitting on the skin (the simulator's "
         "default marker); 7 for 14 mm markers",
     )
+    skin_curvature_mm: float = _param(
+        6.0,
+        symbol="-",
+        unit="mm",
+        algorithm="3",
+        ge=0,
+        le=50,
+        meaning="How far the skin read around a facing marker's hole lies behind the skin "
+        "under it (limbs are round); added to skin_to_centre_mm for facing markers",
+        source="not in the paper: the valid pixels nearest a marker are ~25 mm from its "
+        "centre, 5-9 mm behind on 45-65 mm limbs (docs/mocap.md, simulated sessions)",
+    )
+    silhouette_sectors: int = _param(
+        3,
+        symbol="-",
+        unit="sectors",
+        algorithm="3",
+        ge=1,
+        le=8,
+        meaning="A marker is on the silhouette when at least this many of the 8 angular "
+        "sectors around it see only background (no pixel of its skin layer)",
+        source="not in the paper: markers on top of / behind a segment (SHO, HEEL), seen edge-on",
+    )
+    silhouette_gap_mm: float = _param(
+        80.0,
+        symbol="-",
+        unit="mm",
+        algorithm="3",
+        gt=0,
+        meaning="Background = valid depth this far beyond the marker's skin layer (whose "
+        "width is W)",
+        source="not in the paper",
+    )
+    silhouette_behind_mm: float = _param(
+        22.0,
+        symbol="-",
+        unit="mm",
+        algorithm="3",
+        ge=-100,
+        le=200,
+        meaning="A silhouette marker's centre lies this far behind the skin seen next to it "
+        "(the centre is across the viewing ray from its skin, about a segment's radius "
+        "behind the segment's near side)",
+        source="not in the paper: simulated sessions (SHO, HEEL), docs/mocap.md",
+    )
     depth_scale: float = _param(
         1.0,
         symbol="-",
@@ -738,6 +783,19 @@ class LabellingParams(_Frozen):
         ge=0,
         meaning="A label hidden for longer is re-acquired from the model alone (no prediction)",
         source="not in the paper: 0.2 s, the longest gap the gait analysis fills",
+    )
+    plane_tolerance_mm: float = _param(
+        60.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A labelled marker whose located depth is further than this from its sagittal "
+        "plane (body mid-plane +- model lateral offset) is put where its viewing ray meets "
+        "that plane",
+        source="not in the paper: Alg. 3 gives a far-side marker seen past the body the nearer "
+        "surface's depth (150-300 mm off) and a shoulder marker on the silhouette the "
+        "background's; markers sway sideways by less than about 30 mm while walking",
     )
 
 

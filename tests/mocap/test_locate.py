@@ -92,7 +92,7 @@ def test_projecting_then_locating_gives_the_point_back(point, offset_mm):
     skin = c + offset_mm * unit
     uv = project_points(CAM, c)[None]
     depth = np.zeros(SHAPE, np.uint16)
-    params = LocateParams(skin_to_centre_mm=offset_mm)
+    params = LocateParams(skin_to_centre_mm=offset_mm, skin_curvature_mm=0.0)
     # locate_markers reads the depth from the frame; a constant frame of the skin's z
     # would be rounded to mm, so compare against the exact mapping step instead.
     pos = locate_markers(depth, uv, np.ones(1), np.ones(1), "normal", CAM, params)
@@ -123,3 +123,18 @@ def test_vectorised_depths_equal_the_per_marker_algorithm():
                 assert np.isnan(z[i])
             else:
                 assert z[i] == pytest.approx(want.z_mm, abs=1e-9)
+
+
+def test_a_marker_on_the_silhouette_is_placed_behind_the_skin_beside_it():
+    # Skin at 2000 mm below the marker, wall at 3500 mm above it: seen edge-on, the centre
+    # lies silhouette_behind_mm behind the skin; on a full skin patch, in front of it.
+    depth = np.full(SHAPE, 2000, np.uint16)
+    depth[:100, :] = 3500
+    depth[99:102, 199:202] = 0
+    depth[99:102, 299:302] = 0
+    uv = np.array([[200.0, 100.0], [300.0, 150.0]])
+    depth[149:152, 299:302] = 0
+    pos = locate_markers(depth, uv, np.ones(2), np.full(2, 1.5), "normal", CAM, P)
+    np.testing.assert_allclose(pos.surface_xyz_mm[:, 2], 2000.0)
+    assert pos.centre_xyz_mm[0, 2] > 2000.0 + 0.9 * P.silhouette_behind_mm
+    assert pos.centre_xyz_mm[1, 2] < 2000.0 - 0.9 * (P.skin_to_centre_mm + P.skin_curvature_mm)

@@ -49,10 +49,11 @@ def test_markers_are_found_and_located():
         want = np.array(sorted(d[:2] for d in marker_discs(t)))
         got = m.uv_px[np.argsort(m.uv_px[:, 0])]
         np.testing.assert_allclose(got, want, atol=0.02)
-        # The skin is at 2500 mm; the centre is skin_to_centre_mm nearer along the ray.
+        # The skin is at 2500 mm; the centre is skin_to_centre_mm + skin_curvature_mm nearer
+        # along the ray.
         np.testing.assert_allclose(m.surface_xyz_mm[:, 2], 2500.0)
         gap = np.linalg.norm(m.surface_xyz_mm - m.centre_xyz_mm, axis=1)
-        np.testing.assert_allclose(gap, p.locate.skin_to_centre_mm)
+        np.testing.assert_allclose(gap, p.locate.skin_to_centre_mm + p.locate.skin_curvature_mm)
         assert np.all(m.centre_xyz_mm[:, 2] < 2500.0)
 
 

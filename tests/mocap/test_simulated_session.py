@@ -101,17 +101,16 @@ def test_centroid_recall(session):
 
 
 def test_3d_accuracy_of_leg_markers(session):
-    # Goal median <= 5 mm, p95 <= 15 mm. Met for p95 only, on the markers whose offset from
-    # the skin points at the camera and that nothing covers (KNEE, ANKLE, TOE): measured
-    # median 7.3 mm, p95 12.0 mm. The median is the skin curvature (the skin around the hole
-    # lies behind the skin under the marker). HIP (swinging hand over it, Alg. 3 mode
-    # 'bottom' needs labels), SHO and HEEL (offset across the viewing ray): docs/mocap.md.
+    # Goal median <= 5 mm, p95 <= 15 mm: met on the markers whose offset from the skin points
+    # at the camera and that nothing covers (KNEE, ANKLE, TOE): measured median 1.7 mm, p95
+    # 7.4 mm, with the skin-curvature term (LocateParams.skin_curvature_mm). HIP (swinging
+    # hand over it, Alg. 3 mode 'bottom' needs labels) and the far-side SHO: docs/mocap.md.
     e = np.array(session["legs"])
     assert np.all(np.isfinite(e))
-    assert np.median(e) <= 8.0
-    assert np.percentile(e, 95) <= 15.0
+    assert np.median(e) <= 3.0
+    assert np.percentile(e, 95) <= 10.0
 
 
 def test_3d_median_of_camera_facing_markers(session):
     e = np.array(session["facing"])
-    assert np.median(e) <= 8.0
+    assert np.median(e) <= 3.0

@@ -361,8 +361,77 @@ def locate_markers(
         tuple(modes),
         params,
     )
-    surface, centre = camera_space(camera, uv_px.reshape(k, 2), z, params)
+    on_edge = silhouette_markers(
+        depth_mm, uv_px, np.asarray(region_radius_px, np.float64).reshape(k), z, params
+    )
+    surface, centre = camera_space(camera, uv_px, z, params, silhouette=on_edge)
     return MarkerPositions(surface, centre, flags)
+
+
+_N_SECTORS = 8
+
+
+def silhouette_markers(
+    depth_mm: NDArray[np.uint16],
+    uv_px: NDArray[np.float64],
+    region_radius_px: NDArray[np.float64],
+    skin_mm: NDArray[np.float64],
+    params: LocateParams,
+) -> NDArray[np.bool_]:
+    """Which markers sit on the silhouette of their segment (our addition, docs/mocap.md).
+
+    The valid pixels within ``r_r + D_0`` of the centroid are sorted into 8 angular
+    sectors. A sector is background when it holds a depth more than
+    ``silhouette_gap_mm`` beyond the skin layer ``[z - W/2, z + W/2]`` and no pixel of
+    that layer. A marker with at least ``silhouette_sectors`` such sectors is seen
+    edge-on (on top of or behind its segment, or sticking out past it): its skin is
+    beside it, not behind it.
+
+    Parameters
+    ----------
+    depth_mm : ndarray of shape (H, W), uint16
+    uv_px : ndarray of shape (K, 2)
+    region_radius_px : ndarray of shape (K,)
+    skin_mm : ndarray of shape (K,)
+        Alg. 3's skin depth (raw sensor depth); NaN gives False.
+    params : LocateParams
+
+    Returns
+    -------
+    ndarray of shape (K,), bool
+    """
+    k = len(uv_px)
+    if k == 0:
+        return np.zeros(0, bool)
+    reach = region_radius_px + params.recovery_resolution_px + 0.5
+    n = int(np.ceil(reach.max()))
+    offs = np.arange(-n, n + 1)
+    height, width = depth_mm.shape
+    cu = np.rint(uv_px[:, 0]).astype(np.intp)
+    cv = np.rint(uv_px[:, 1]).astype(np.intp)
+    cols = cu[:, None] + offs[None, :]  # (K, S)
+    rows = cv[:, None] + offs[None, :]
+    inside = ((cols >= 0) & (cols < width))[:, None, :] & ((rows >= 0) & (rows < height))[
+        :, :, None
+    ]
+    window = depth_mm[
+        np.clip(rows, 0, height - 1)[:, :, None], np.clip(cols, 0, width - 1)[:, None, :]
+    ].astype(np.float64)
+    dx = cols[:, None, :] - uv_px[:, 0, None, None]
+    dy = rows[:, :, None] - uv_px[:, 1, None, None]
+    near = inside & (window > 0) & (np.hypot(dx, dy) <= reach[:, None, None])
+    sector = ((np.arctan2(dy, dx) + np.pi) * (_N_SECTORS / (2 * np.pi))).astype(np.intp)
+    sector = np.minimum(sector, _N_SECTORS - 1)
+    half_w = params.max_min_width_mm / 2
+    z = skin_mm[:, None, None]
+    with np.errstate(invalid="ignore"):
+        skin = near & (np.abs(window - z) <= half_w)
+        back = near & (window > z + half_w + params.silhouette_gap_mm)
+    key = np.arange(k)[:, None, None] * _N_SECTORS + sector
+    has_skin = np.bincount(key[skin], minlength=k * _N_SECTORS).reshape(k, -1) > 0
+    has_back = np.bincount(key[back], minlength=k * _N_SECTORS).reshape(k, -1) > 0
+    n_back = np.sum(has_back & ~has_skin, axis=1)
+    return (n_back >= params.silhouette_sectors) & np.isfinite(skin_mm)
 
 
 def camera_space(
@@ -370,6 +439,7 @@ def camera_space(
     uv_px: NDArray[np.float64],
     z_mm: NDArray[np.float64],
     params: LocateParams,
+    silhouette: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Step 26 and the radius correction: ``(p, q, z)`` to camera space.
 
@@ -383,16 +453,22 @@ def camera_space(
         Corrected for the sensor's systematic error (``LocateParams.depth_scale`` and
         ``depth_bias_mm``, identity by default) before back-projection.
     params : LocateParams
+    silhouette : ndarray of shape (K,), bool, optional
+        Markers seen edge-on (:func:`silhouette_markers`); none by default.
 
     Returns
     -------
     surface_xyz_mm, centre_xyz_mm : ndarray of shape (K, 3)
-        The skin point on the viewing ray at depth ``z``, and the point
-        ``skin_to_centre_mm`` nearer the camera along the same ray.
+        The skin point on the viewing ray at depth ``z``, and the centre on the same ray:
+        ``skin_to_centre_mm + skin_curvature_mm`` nearer the camera for a facing marker,
+        ``silhouette_behind_mm`` farther for a silhouette marker.
     """
     xy = undistort_pixels(camera, uv_px)
     ray = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
     z_mm = (z_mm - params.depth_bias_mm) / params.depth_scale
     surface = ray * z_mm[:, None]
     unit = ray / np.linalg.norm(ray, axis=1, keepdims=True)
-    return surface, surface - params.skin_to_centre_mm * unit
+    towards = np.full(len(xy), params.skin_to_centre_mm + params.skin_curvature_mm)
+    if silhouette is not None:
+        towards[np.asarray(silhouette, bool)] = -params.silhouette_behind_mm
+    return surface, surface - towards[:, None] * unit
