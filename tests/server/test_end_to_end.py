@@ -11,11 +11,11 @@ import signal
 
 import httpx
 import pytest
-from conftest import create_pg_database, drop_pg_database, pg_available
 from live import bootstrap, free_port, server_env, start, stop, wait_for, wait_healthy, wait_job
 from recordings_util import upload, write_recording
 
 from telegait.server.core import migrate
+from tests.server.conftest import create_pg_database, drop_pg_database, pg_available
 
 pytestmark = pytest.mark.slow
 

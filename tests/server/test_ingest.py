@@ -92,9 +92,8 @@ def test_parts_over_the_size_limit_answer_413_before_upload(client, clinic, tmp_
 
 
 def test_the_recording_size_limit_counts_every_part(client, clinic, database_url, tmp_path):
-    from conftest import server_settings
-
     from telegait.server.core.context import ServerContext
+    from tests.server.conftest import server_settings
 
     small = ServerContext.from_settings(
         server_settings(tmp_path, database_url=database_url, max_recording_bytes=2000)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
-from conftest import create_pg_database, drop_pg_database, pg_available
 from sqlalchemy import inspect
 
 from telegait.server.core import migrate
 from telegait.server.core.db import make_engine
 from telegait.server.models import Base
+from tests.server.conftest import create_pg_database, drop_pg_database, pg_available
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

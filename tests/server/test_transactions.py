@@ -6,6 +6,7 @@ of the flaky kill -9 end-to-end test (a PUT answered "start the upload first")."
 from __future__ import annotations
 
 import asyncio
+from concurrent.futures import ThreadPoolExecutor
 
 from telegait.server.core.db import after_commit
 from telegait.server.core.deps import DbSession
@@ -36,5 +37,7 @@ def test_the_routes_transaction_commits_before_the_response_starts(live_ctx):
         "query_string": b"", "root_path": "", "client": ("127.0.0.1", 1), "server": ("t", 80),
         "headers": [],
     }  # fmt: skip
-    asyncio.run(app(scope, receive, send))
+    # In a thread of its own: another test's event loop may be running in this one.
+    with ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, app(scope, receive, send)).result()
     assert order == ["route", "committed", "http.response.start", "http.response.body"]
