@@ -4,7 +4,15 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from telegait.gait.pipeline import SceneGeometry, analyse, analyse_session
+from telegait.gait.model import Ground
+from telegait.gait.pipeline import (
+    SceneGeometry,
+    analyse,
+    analyse_session,
+    fixed_image_points,
+    place_on_planes,
+)
+from telegait.mocap.pipeline import FrameFlag, FrameMarkers
 from telegait.simulate import SessionConfig, simulate_session
 
 
@@ -44,3 +52,37 @@ def test_session_not_fitting_the_stored_model_is_flagged_not_analysed():
     rep = analyse(rec, scene, stored)
     assert rep.status == "failed"
     assert "do not fit the subject model" in rep.reasons[0] and "HIP-KNEE" in rep.reasons[0]
+
+
+def _markers(i, uv, n_pixels):
+    uv = np.asarray(uv, float).reshape(-1, 2)
+    k = len(uv)
+    return FrameMarkers(
+        i, i * 33_333, 0.0, 1, FrameFlag(0), uv, np.ones(k), np.ones(k) * 2,
+        np.asarray(n_pixels, np.int64), np.ones((k, 3)), np.ones((k, 3)),
+        np.zeros(k, np.int64), np.zeros((0, 2)),
+    )  # fmt: skip
+
+
+def test_fixed_image_points_are_the_hot_pixels_not_the_markers():
+    # A one-pixel defect at (100, 50) in every frame; a marker moving 5 px a frame; a marker
+    # standing still for 3 of 10 frames (the static trial) and one big blob always there.
+    frames = [
+        _markers(i, [[100.2, 50.1], [10 + 5 * i, 200], [300, 100 + 5 * max(0, i - 2)], [400, 9]],
+                 [1, 1, 2, 30])
+        for i in range(10)
+    ]  # fmt: skip
+    drop = fixed_image_points(frames)
+    assert all(d.tolist() == [True, False, False, False] for d in drop)
+
+
+def test_markers_off_their_plane_go_onto_it_along_the_ray():
+    g = Ground(np.array([0, -1.0, 0]), 800.0, np.array([1.0, 0, 0]))
+    ray = np.array([200.0, 100.0, 3000.0])
+    located = np.stack([ray, ray * 1.5, ray * 0.9])  # on its plane, background, near surface
+    first = np.stack([ray, ray, ray * 0.9])
+    xyz, moved = place_on_planes(located, first, np.array([3020.0, 3000.0, 3000.0]), g, 60.0)
+    assert moved.tolist() == [False, False, True]
+    np.testing.assert_allclose(xyz[0], ray)  # the re-location fits: kept
+    np.testing.assert_allclose(xyz[1], ray)  # the re-location is off, the first fits
+    np.testing.assert_allclose(xyz[2], ray)  # both off: the ray meets the plane at 3000 mm

@@ -313,7 +313,10 @@ def _contacts(tr: MarkerTrajectories, ev: FootEvents, p: WalkingPass, side: str)
             out.append(
                 Contact(float(hs), float(rise), stable_position_mm(tr.t_s, heel, a, b, p.e_fwd))
             )
-    return out
+    # The refinement may move two strikes of a broken-up plateau past each other: keep time
+    # order and one contact per instant (a stride needs next_hs_s > hs_s).
+    out.sort(key=lambda c: c.hs_s)
+    return [c for k, c in enumerate(out) if k == 0 or c.hs_s > out[k - 1].hs_s]
 
 
 def _judge(

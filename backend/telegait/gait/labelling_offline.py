@@ -49,6 +49,7 @@ _NONE_COST = 9.0  # a detection left unlabelled (false blob)
 _SIDE_SD_TRACK_MM = 35.0  # side evidence from a tracklet's median depth
 _SIDE_SD_FRAME_MM = 70.0  # ... from one frame's depth
 _SIDE_CAP = 16.0
+_FAR_NEAR_CAP = 4.0
 _PAIR_SD_MM = 15.0
 _ORDER_MARGIN_MM = 15.0
 _ORDER_COST = 20.0
@@ -76,11 +77,26 @@ class WalkLabels:
         a facing, 0 in turns (no labels).
     tracklet : list of ndarray
         Tracklet id of every detection.
+    mid_depth_mm : ndarray of shape (F,)
+        Depth (``Ground.coordinates``' ``d``) of the body's mid-plane per frame: a label's
+        sagittal plane is this minus (near side) or plus (far side) its model lateral offset.
     """
 
     index: NDArray[np.int64]
     direction: NDArray[np.int64]
     tracklet: list[NDArray[np.int64]]
+    mid_depth_mm: NDArray[np.float64]
+
+    def plane_depth_mm(self, model: SubjectModel, ground: Ground) -> NDArray[np.float64]:
+        """Depth of each label's sagittal plane per frame, (F, 12) (NaN in turns)."""
+        out = np.full((len(self.direction), _N), np.nan)
+        lat = np.array([model.lateral_offset_mm[n[2:]] for n in MARKER_NAMES])
+        side = np.array([n[0] for n in MARKER_NAMES])
+        for sign in (1, -1):
+            rows = self.direction == sign
+            near = near_side(ground, 0.0 if sign > 0 else np.pi)
+            out[rows] = self.mid_depth_mm[rows, None] + np.where(side == near, -lat, lat)
+        return out
 
 
 def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -243,7 +259,7 @@ def label_walk(
                     w = _PRIOR_COST * (c / n) * min(1.0, (n - 1) / 4.0)
                     if w > 0:
                         prior[t] = (name, w)
-    return WalkLabels(index, direction, tracks)
+    return WalkLabels(index, direction, tracks, mid_d)
 
 
 def _directions(
@@ -333,7 +349,12 @@ class _FrameSolver:
 
     def _side_cost(self, r: float, sd: float, base: str, is_near: bool) -> float:
         e = (-1.0 if is_near else 1.0) * self.model.lateral_offset_mm[base]
-        return min(((r - e) / sd) ** 2, _SIDE_CAP)
+        c = ((r - e) / sd) ** 2
+        if not is_near and r < e:
+            # A far-side marker seen past the near body takes the nearer surface's depth
+            # (Alg. 3), up to the whole body width: nearer than its plane is weak evidence.
+            return min(c, _FAR_NEAR_CAP)
+        return min(c, _SIDE_CAP)
 
     def solve(
         self,

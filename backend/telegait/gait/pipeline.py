@@ -10,6 +10,7 @@ computed gives a ``failed`` report with the reason, never a number.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,7 +34,7 @@ from telegait.gait.report import GaitReport
 from telegait.gait.trajectories import MarkerTrajectories
 from telegait.mocap.camera import CameraModel
 from telegait.mocap.locate import locate_markers
-from telegait.mocap.pipeline import MarkerStream
+from telegait.mocap.pipeline import FrameMarkers, MarkerStream
 from telegait.params import PipelineParams
 from telegait.protocols import load_protocol
 
@@ -88,6 +89,105 @@ def scene_ground(scene: Any) -> tuple[Ground, Walkway]:
     return ground, Walkway(start_mm=start, end_mm=end, half_width_mm=500.0)
 
 
+def fixed_image_points(
+    markers: Sequence[FrameMarkers], *, max_pixels: int = 2, min_share: float = 0.5
+) -> list[NDArray[np.bool_]]:
+    """Which detections of each frame are fixed points of the image (hot pixels).
+
+    A sensor defect is a tiny blob at the same pixel in most frames; where it falls on the
+    subject it takes the body's depth and lands inside the walking corridor, at any height. A
+    detection of at most ``max_pixels`` pixels whose rounded centroid is such a blob's in at
+    least ``min_share`` of the frames is one (a walking subject's markers never stay put that
+    long).
+
+    Parameters
+    ----------
+    markers : sequence of FrameMarkers
+    max_pixels : int
+    min_share : float
+
+    Returns
+    -------
+    list of ndarray of shape (K_f,), bool
+        True for the detections to drop.
+
+    Examples
+    --------
+    >>> from telegait.mocap.pipeline import empty_markers
+    >>> fixed_image_points([empty_markers(0, 0, np.nan, 0, 0)])[0].shape
+    (0,)
+    """
+    cells: list[NDArray[np.int64]] = []
+    counts: dict[tuple[int, int], int] = {}
+    for det in markers:
+        c = np.rint(det.uv_px).astype(np.int64).reshape(-1, 2)
+        cells.append(c)
+        for key in {tuple(x) for x in c[det.n_pixels <= max_pixels].tolist()}:
+            counts[key] = counts.get(key, 0) + 1
+    fixed = {k for k, n in counts.items() if n >= min_share * len(markers)}
+    return [
+        np.array([tuple(x) in fixed for x in c.tolist()], bool) & (det.n_pixels <= max_pixels)
+        for c, det in zip(cells, markers, strict=True)
+    ]
+
+
+def place_on_planes(
+    located_xyz_mm: NDArray[np.float64],
+    detected_xyz_mm: NDArray[np.float64],
+    plane_depth_mm: NDArray[np.float64],
+    ground: Ground,
+    tolerance_mm: float,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Labelled markers' positions checked against their sagittal planes (Alg. 5 step 11).
+
+    The re-location with the label's cluster mode is kept where its depth lies within
+    ``tolerance_mm`` of the label's plane, else the first location (Alg. 3 in normal mode)
+    if that does; otherwise the marker is put where its viewing ray meets the plane. The image
+    position (the ray) is precise; Alg. 3's depth is not for a marker seen past the body's
+    edge (a far-side marker between the legs gets the near leg's depth, a shoulder marker on
+    the silhouette the background's).
+
+    Parameters
+    ----------
+    located_xyz_mm, detected_xyz_mm : ndarray of shape (K, 3)
+        Re-located and first positions of K labelled markers, camera space (same rays).
+    plane_depth_mm : ndarray of shape (K,)
+        Depth (``Ground.coordinates``' ``d``) of each label's plane; NaN keeps the location.
+    ground : Ground
+    tolerance_mm : float
+
+    Returns
+    -------
+    xyz_mm : ndarray of shape (K, 3)
+    moved : ndarray of shape (K,), bool
+        Which markers were put on their plane.
+
+    Examples
+    --------
+    >>> g = Ground(np.array([0, -1.0, 0]), 800.0, np.array([1.0, 0, 0]))
+    >>> p = np.array([[100.0, 0.0, 2700.0]])
+    >>> xyz, moved = place_on_planes(p, p, np.array([3000.0]), g, 60.0)
+    >>> xyz.round().tolist(), moved.tolist()
+    ([[111.0, 0.0, 3000.0]], [True])
+    """
+    loc = np.asarray(located_xyz_mm, dtype=np.float64).reshape(-1, 3)
+    first = np.asarray(detected_xyz_mm, dtype=np.float64).reshape(-1, 3)
+    d_exp = np.asarray(plane_depth_mm, dtype=np.float64).reshape(-1)
+    n_d = ground.depth_direction
+
+    def fits(p: NDArray[np.float64]) -> NDArray[np.bool_]:
+        with np.errstate(invalid="ignore"):
+            return ~(np.abs(p @ n_d - d_exp) > tolerance_mm)  # NaN plane or point: no test
+
+    out = np.where(fits(loc)[:, None] & np.isfinite(loc), loc, first)
+    ray = np.where(np.isfinite(loc), loc, first)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        on_plane = ray * (d_exp / (ray @ n_d))[:, None]
+    moved = ~fits(out) & np.all(np.isfinite(on_plane), axis=1)
+    out[moved] = on_plane[moved]
+    return out, moved
+
+
 def _failed(params: PipelineParams, reason: str) -> GaitReport:
     return GaitReport(
         params=params, status="failed", reasons=[reason], event_method=params.gait.event_method
@@ -130,8 +230,53 @@ def analyse_session(
 ) -> SessionAnalysis:
     """:func:`analyse` with the session's subject model and labelled trajectories."""
     params = scene.pipeline_params(params or PipelineParams())
-    lp = params.labelling
     header = recording.header
+    phases = {p.name for p in header.phases}
+    if not {"static", "walk"} <= phases:
+        return SessionAnalysis(
+            _failed(params, f"recording needs 'static' and 'walk' phases, has {sorted(phases)}")
+        )
+    camera: CameraModel = header.camera.to_model()
+    stream = MarkerStream(camera, params)
+    frames = recording.iter_frames() if hasattr(recording, "iter_frames") else recording.frames()
+    markers: list[FrameMarkers] = []
+    depth: list[NDArray[np.uint16]] = []
+    for frame in frames:
+        markers.append(stream.push(frame))
+        depth.append(frame.depth_mm)
+    return analyse_markers(header, markers, depth, scene, model, params=params)
+
+
+def analyse_markers(
+    header: Any,
+    markers: Sequence[FrameMarkers],
+    depth_mm: Sequence[NDArray[np.uint16]],
+    scene: Any,
+    model: SubjectModel | None = None,
+    *,
+    params: PipelineParams | None = None,
+) -> SessionAnalysis:
+    """:func:`analyse_session` after motion capture: from every frame's markers to the report.
+
+    Parameters
+    ----------
+    header : RecordingHeader
+        Camera and phases ("static", "walk") of the recording.
+    markers : sequence of FrameMarkers
+        Motion capture of every frame (:func:`telegait.mocap.pipeline.detect_recording`).
+    depth_mm : sequence of ndarray of shape (H, W), uint16
+        The depth frames (for the re-location of the labelled markers, Alg. 5 step 11).
+    scene, model, params
+        As for :func:`analyse`.
+
+    Returns
+    -------
+    SessionAnalysis
+    """
+    params = scene.pipeline_params(params or PipelineParams())
+    if len(markers) != len(depth_mm):
+        raise ValueError(f"markers has {len(markers)} frames but depth_mm has {len(depth_mm)}")
+    lp = params.labelling
     camera: CameraModel = header.camera.to_model()
     phases = {p.name: p for p in header.phases}
     if "static" not in phases or "walk" not in phases:
@@ -139,20 +284,19 @@ def analyse_session(
             _failed(params, f"recording needs 'static' and 'walk' phases, has {sorted(phases)}")
         )
     ground, walkway = scene_ground(scene)
-    frames = recording.iter_frames() if hasattr(recording, "iter_frames") else recording.frames()
-    stream = MarkerStream(camera, params)
     modes = tuple(m.cluster_mode for m in load_protocol("sagittal-12").markers)
     static_end = phases["static"].end_frame
     static_xyz: list[NDArray[np.float64]] = []
     walk: list[tuple[Any, Any, NDArray[np.float64], float]] = []  # (detections, depth, xyz, t)
     subject = header.subject
-    for frame in frames:
-        det = stream.push(frame)
+    fixed = fixed_image_points(markers)
+    for det, dep, drop in zip(markers, depth_mm, fixed, strict=True):
         xyz = scene.correct_points(det.centre_xyz_mm) if len(det) else np.zeros((0, 3))
-        if frame.index <= static_end:
+        xyz[drop] = np.nan  # left out of labelling (NaN rows are ignored)
+        if det.index <= static_end:
             static_xyz.append(xyz)
         else:
-            walk.append((det, frame.depth_mm, xyz, frame.timestamp_us * 1e-6))
+            walk.append((det, dep, xyz, det.timestamp_us * 1e-6))
     if len(walk) < 2:
         return SessionAnalysis(_failed(params, "the recording has no walking frames"))
     try:
@@ -188,7 +332,9 @@ def analyse_session(
         first_direction=1 if np.cos(start.facing) > 0 else -1,
     )
     xyz_list: list[NDArray[np.float64]] = []
-    for (det, depth_mm, _, _), idx in zip(walk, labels.index, strict=True):
+    plane_d = labels.plane_depth_mm(use, ground)
+    n_moved = 0
+    for (det, depth_mm, first_xyz, _), idx, d_exp in zip(walk, labels.index, plane_d, strict=True):
         out = np.full((len(MARKER_NAMES), 3), np.nan)
         ok = idx >= 0
         if ok.any():
@@ -203,7 +349,15 @@ def analyse_session(
                 camera,
                 params.locate,
             )
-            out[ok] = scene.correct_points(pos.centre_xyz_mm)
+            placed, moved = place_on_planes(
+                scene.correct_points(pos.centre_xyz_mm),
+                first_xyz[sel],
+                d_exp[ok],
+                ground,
+                lp.plane_tolerance_mm,
+            )
+            out[ok] = placed
+            n_moved += int(moved.sum())
         xyz_list.append(out)
     t_list = t_arr
     tr = MarkerTrajectories(
@@ -215,4 +369,8 @@ def analyse_session(
     )
     report = analyse_trajectories(tr, params=params, walkway=walkway)
     n_lab = np.sum(np.isfinite(tr.xyz_mm[..., 0]), axis=0)
-    return SessionAnalysis(report, session_model, tr, n_lab)
+    notes = [
+        f"{n_moved} of {int(n_lab.sum())} labelled marker positions put on their sagittal plane "
+        "(located depth off the plane)"
+    ]
+    return SessionAnalysis(report, session_model, tr, n_lab, notes)
