@@ -235,6 +235,9 @@ def bench_reads(base: str, headers: dict) -> dict:
             params={"parameter": "walking_speed_m_s"}),
         "report (45 kB)": lambda c, k: c.get(
             f"/api/v1/analyses/{analyses[seeded[k % 20]][k % 50]}", headers=headers),
+        "caseload summary (50)": lambda c, k: c.get(
+            "/api/v1/patients/summary", headers=headers,
+            params={"limit": 50, "offset": 50 * (k % 4)}),
     }  # fmt: skip
     latencies: dict[str, list[float]] = {name: [] for name in reads}
     lock = threading.Lock()
@@ -276,6 +279,62 @@ def machine() -> tuple[str, str]:
     return uname, f"{cpu} ({os.cpu_count()} logical CPUs)"
 
 
+def api_args(port: int, processes: int) -> list[str]:
+    return ["serve", "--port", str(port), "--workers", "0", "--no-migrate",
+            "--api-processes", str(processes)]  # fmt: skip
+
+
+def reads_only() -> int:
+    """Only the dashboard reads (``--reads-only``): seed, read, print; the results file is kept."""
+    db_url = create_pg_database()
+    tmp = Path(tempfile.mkdtemp(prefix="telegait-bench-"))
+    try:
+        migrate.upgrade(db_url)
+        env = server_env(tmp, database_url=db_url, queue_url=REDIS_URL)
+        port = free_port()
+        base = f"http://127.0.0.1:{port}"
+        api = start(["serve", "--port", str(port), "--workers", "0", "--no-migrate"], env,
+                    tmp / "api.log")  # fmt: skip
+        try:
+            wait_healthy(base, api, tmp / "api.log")
+            with httpx.Client(base_url=base, timeout=30) as client:
+                headers, _, _ = bootstrap(client, db_url)
+            seed_reads(db_url, "E2E")
+            print(f"load average {os.getloadavg()}", flush=True)
+            print(bench_reads(base, headers), flush=True)
+            stop(api)
+            api = start(api_args(port, 2), env, tmp / "api.log")
+            wait_healthy(base, api, tmp / "api.log")
+            print(f"2 API processes; load average {os.getloadavg()}", flush=True)
+            spy = None
+            if "--profile" in sys.argv[1:]:
+                spy = subprocess.Popen(
+                    [
+                        "py-spy",
+                        "record",
+                        "-p",
+                        str(api.pid),
+                        "-f",
+                        "raw",
+                        "-o",
+                        str(REPO / "bench" / "profile.txt"),
+                        "-r",
+                        "200",
+                    ]
+                )
+                time.sleep(1)
+            print(bench_reads(base, headers), flush=True)
+            if spy is not None:
+                spy.send_signal(2)
+                spy.wait(30)
+            print(f"load average {os.getloadavg()}", flush=True)
+        finally:
+            stop(api)
+    finally:
+        drop_pg_database(db_url)
+    return 0
+
+
 def main() -> int:
     import redis
 
@@ -311,8 +370,16 @@ def main() -> int:
         seed_reads(db_url, "E2E")
         seed_s = time.perf_counter() - t0
         print("reads ...", flush=True)
+        load_before = os.getloadavg()
         reads = bench_reads(base, headers)
         print(reads, flush=True)
+        stop(api)
+        api = start(api_args(port, 2), env, tmp / "api.log")
+        procs.append(api)
+        wait_healthy(base, api, tmp / "api.log")
+        reads_2 = bench_reads(base, headers)
+        load_after = os.getloadavg()
+        print(reads_2, flush=True)
     finally:
         for proc in procs:
             stop(proc)
@@ -325,8 +392,9 @@ def main() -> int:
         "",
         f"- Machine: `{uname}`",
         f"- CPU: {cpu}",
-        "- API: one uvicorn process (`telegait serve --workers 0`), PostgreSQL 127.0.0.1, Redis "
-        "queue, local blob folder; clients on loopback. Other work may share the machine.",
+        "- API: `telegait serve --workers 0` (one uvicorn process; the reads also with "
+        "`--api-processes 2`), PostgreSQL 127.0.0.1, Redis queue, local blob folder; clients on "
+        "loopback, on the same CPUs. Other work may share the machine (see the load average).",
         "",
         "## Ingest",
         f"{ingest['agents']} agents at once, {ingest['recordings']} recordings of {FRAMES} frames "
@@ -339,13 +407,18 @@ def main() -> int:
         "",
         "## Dashboard reads",
         f"{N_PATIENTS} patients x {SESSIONS_PER_PATIENT} sessions seeded ({seed_s:.0f} s), "
-        f"{N_READERS} concurrent readers, {reads['n']} requests, {reads['rps']:.0f} req/s. "
-        "Each read also writes its audit event. Goal: p95 < 100 ms.",
+        f"{N_READERS} concurrent readers, {reads['n']} requests per API set-up; "
+        f"{reads['rps']:.0f} req/s with 1 API process, {reads_2['rps']:.0f} req/s with 2 "
+        "(`--api-processes 2`). Each read also writes its audit event. Goal: p95 < 100 ms. "
+        f"Load average (1/5/15 min) before the reads {load_before[0]:.1f}/{load_before[1]:.1f}/"
+        f"{load_before[2]:.1f}, after {load_after[0]:.1f}/{load_after[1]:.1f}/"
+        f"{load_after[2]:.1f}.",
         "",
-        "| read | n | p50 | p95 | goal met |",
-        "|---|---|---|---|---|",
-        *[f"| {k} | {n} | {p50:.0f} ms | {p95:.0f} ms | {'yes' if p95 < 100 else 'no'} |"
-          for k, (n, p50, p95) in reads["reads"].items()],
+        "| read | API processes | n | p50 | p95 | goal met |",
+        "|---|---|---|---|---|---|",
+        *[f"| {k} | {procs_n} | {n} | {p50:.0f} ms | {p95:.0f} ms | "
+          f"{'yes' if p95 < 100 else 'no'} |"
+          for procs_n, r in ((1, reads), (2, reads_2)) for k, (n, p50, p95) in r["reads"].items()],
         "",
         "## Processing (stub pipeline: real trajectory analysis of a kinematic walker)",
         "",
@@ -364,4 +437,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(reads_only() if "--reads-only" in sys.argv[1:] else main())

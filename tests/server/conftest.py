@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from sqlalchemy import create_engine, text
+from sqlalchemy import create_engine, event, text
 from sqlalchemy.orm import Session
 
 HERE = Path(__file__).resolve().parent
@@ -98,8 +98,23 @@ def ctx(database_url, tmp_path) -> Iterator[ServerContext]:
 
 @pytest.fixture
 def db(ctx) -> Iterator[Session]:
-    """A session in a transaction rolled back after the test (commits become savepoints)."""
+    """A session in a transaction rolled back after the test (commits become savepoints).
+
+    pysqlite emits no BEGIN of its own before a SAVEPOINT, so the RELEASE of the first
+    "commit" would commit for real and rows would leak into later tests: SQLAlchemy's recipe
+    (driver autocommit, an explicit BEGIN) makes the outer transaction real on SQLite too.
+    """
     engine = ctx.engine
+    if engine.dialect.name == "sqlite":
+
+        @event.listens_for(engine, "connect")
+        def _no_driver_transactions(dbapi_connection, _record) -> None:
+            dbapi_connection.isolation_level = None
+
+        @event.listens_for(engine, "begin")
+        def _begin(conn) -> None:
+            conn.exec_driver_sql("BEGIN")
+
     connection = engine.connect()
     outer = connection.begin()
     session = Session(bind=connection, join_transaction_mode="create_savepoint",

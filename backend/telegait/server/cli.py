@@ -91,12 +91,19 @@ def serve(
     port: Annotated[int, typer.Option(min=1, max=65535)] = 8000,
     workers: Annotated[int | None, typer.Option(min=0, max=64,
                                                 help="Worker processes")] = None,
+    api_processes: Annotated[int, typer.Option(min=1, max=64, help=(
+        "API processes (uvicorn workers) sharing the port; each has its own database pool "
+        "and its own per-device rate limit"))] = 1,
     migrate_db: Annotated[bool, typer.Option("--migrate/--no-migrate",
                                              help="Upgrade an embedded SQLite database")] = True,
 ) -> None:  # fmt: skip
     """Start the API and N local worker processes (embedded mode: nothing else needed).
 
-    Example: ``telegait serve --port 8000 --workers 2``
+    With ``--api-processes N`` the reads use N cores. That is safe with the embedded SQLite
+    (WAL, busy timeout: writers wait for each other, as the worker processes already do), but
+    its single writer then serialises every request's audit event; PostgreSQL scales better.
+
+    Example: ``telegait serve --port 8000 --workers 2 --api-processes 2``
     """
     import uvicorn
 
@@ -109,9 +116,14 @@ def serve(
     n = config.settings.workers if workers is None else workers
     procs = [subprocess.Popen([sys.executable, "-m", "telegait.server.cli", "worker"],
                               env=os.environ.copy()) for _ in range(n)]  # fmt: skip
-    typer.echo(f"TeleGait API on http://{host}:{port}/docs with {n} worker processes")
+    typer.echo(f"TeleGait API on http://{host}:{port}/docs ({api_processes} API processes) "
+               f"with {n} worker processes")  # fmt: skip
     try:
-        uvicorn.run(create_app(), host=host, port=port, log_level="warning")
+        if api_processes == 1:
+            uvicorn.run(create_app(), host=host, port=port, log_level="warning")
+        else:  # each uvicorn worker builds its own app (and engine) from the environment
+            uvicorn.run("telegait.server.main:create_app", factory=True, host=host, port=port,
+                        workers=api_processes, log_level="warning")  # fmt: skip
     finally:
         for p in procs:
             p.send_signal(signal.SIGINT)

@@ -6,11 +6,11 @@ from telegait.server.audit.models import AuditEvent
 from telegait.server.core.db import Base
 from telegait.server.devices.models import Device, PairingCode
 from telegait.server.jobs.models import Job
-from telegait.server.patients.models import Patient, Prescription
+from telegait.server.patients.models import Patient, PatientNote, Prescription
 from telegait.server.recordings.models import Recording, RecordingPart, Scene
 
 __all__ = [
     "Analysis", "ApiKey", "AuditEvent", "Base", "Clinic", "Correction", "Device", "Job",
-    "PairingCode", "Patient", "Prescription", "Recording", "RecordingPart", "Scene",
+    "PairingCode", "Patient", "PatientNote", "Prescription", "Recording", "RecordingPart", "Scene",
     "SubjectModel", "User", "UserSession",
 ]  # fmt: skip

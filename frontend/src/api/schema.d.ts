@@ -152,6 +152,27 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/v1/patients/summary": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Caseload Summary
+         * @description The caseload in one request: per patient the last session (also a failed one), the last
+         *     walking speed and its trend, sessions against the prescription, and the flags.
+         */
+        get: operations["patients_summary"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/v1/patients/{patient_id}": {
         parameters: {
             query?: never;
@@ -194,6 +215,30 @@ export interface paths {
          */
         put: operations["prescriptions_set"];
         post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/patients/{patient_id}/notes": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * List Notes
+         * @description The clinicians' notes on the patient, newest first.
+         */
+        get: operations["notes_list"];
+        put?: never;
+        /**
+         * Add Note
+         * @description Add a note (a clinician's, with their name and the time); notes are never edited.
+         */
+        post: operations["notes_create"];
         delete?: never;
         options?: never;
         head?: never;
@@ -587,6 +632,47 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/v1/analyses/{analysis_id}/frames/{index}": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Frame Image
+         * @description One IR frame of the analysed recording as a PNG (8 bit, log1p of the 16-bit IR).
+         */
+        get: operations["analyses_frame_image"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/v1/analyses/{analysis_id}/frames/{index}/markers": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Frame Markers
+         * @description The labelled markers of one frame in image coordinates (the stored trajectories
+         *     projected with the recording's camera).
+         */
+        get: operations["analyses_frame_markers"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/v1/analyses/{analysis_id}/export/{fmt}": {
         parameters: {
             query?: never;
@@ -921,6 +1007,111 @@ export interface components {
                 [key: string]: unknown;
             };
         };
+        /** CaseloadFlag */
+        CaseloadFlag: {
+            /**
+             * Kind
+             * @enum {string}
+             */
+            kind: "failed" | "decline" | "improve" | "adherence" | "none-recorded";
+            /**
+             * Severity
+             * @description 3 most serious, 0 good news
+             */
+            severity: number;
+            /** Text */
+            text: string;
+        };
+        /** CaseloadItem */
+        CaseloadItem: {
+            /**
+             * Id
+             * Format: uuid
+             */
+            id: string;
+            /** Ref */
+            ref: string;
+            /** Display Name */
+            display_name: string;
+            /** Height Mm */
+            height_mm: number | null;
+            /** Birth Year */
+            birth_year: number | null;
+            /**
+             * Created At
+             * Format: date-time
+             */
+            created_at: string;
+            /** N Sessions */
+            n_sessions: number;
+            /** Last Session At */
+            last_session_at: string | null;
+            /** Last Walking Speed M S */
+            last_walking_speed_m_s: number | null;
+            /**
+             * Last Recording At
+             * @description The last session recording, also one whose processing failed
+             */
+            last_recording_at: string | null;
+            /**
+             * Last Failed Reason
+             * @description Why the last session recording failed (its job or its analysis), or null
+             */
+            last_failed_reason: string | null;
+            /**
+             * Walking Speed Slope M S Per Month
+             * @description Least-squares slope of the last trend_sessions walking speeds, per 30 days
+             */
+            walking_speed_slope_m_s_per_month: number | null;
+            /**
+             * Walking Speed Change M S
+             * @description Mean of the last 3 sessions minus the mean of the first 5 (baseline)
+             */
+            walking_speed_change_m_s: number | null;
+            /**
+             * Sessions 7D
+             * @description Session recordings in the last 7 days
+             */
+            sessions_7d: number;
+            /**
+             * Sessions 28D
+             * @description Session recordings in the last 28 days
+             */
+            sessions_28d: number;
+            /**
+             * Sessions Per Week
+             * @description Prescribed
+             */
+            sessions_per_week: number;
+            /**
+             * Adherence Pct
+             * @description sessions_28d against the prescription over 28 days
+             */
+            adherence_pct: number;
+            /**
+             * Flags
+             * @description Most serious first
+             */
+            flags: components["schemas"]["CaseloadFlag"][];
+        };
+        /** CaseloadPage */
+        CaseloadPage: {
+            /** Items */
+            items: components["schemas"]["CaseloadItem"][];
+            /** Total */
+            total: number;
+            /** Limit */
+            limit: number;
+            /** Offset */
+            offset: number;
+            /**
+             * Speed Mdc M S
+             * @description Change of walking speed flagged (docs/service.md)
+             */
+            speed_mdc_m_s: number;
+            /** Adherence Days */
+            adherence_days: number;
+        };
         /** CorrectionOut */
         CorrectionOut: {
             /**
@@ -1034,6 +1225,35 @@ export interface components {
             /** Detail */
             detail?: unknown;
         };
+        /** FrameMarkersOut */
+        FrameMarkersOut: {
+            /** Index */
+            index: number;
+            /** Timestamp Us */
+            timestamp_us: number;
+            /**
+             * Width
+             * @description Image width, px
+             */
+            width: number;
+            /**
+             * Height
+             * @description Image height, px
+             */
+            height: number;
+            /**
+             * Labelled
+             * @description False for frames without labelled markers (static trial)
+             */
+            labelled: boolean;
+            /** Markers */
+            markers: components["schemas"]["MarkerUv"][];
+            /**
+             * First Trajectory Frame
+             * @description Recording frame of the trajectories' first sample: trajectory sample k is recording frame first_trajectory_frame + k
+             */
+            first_trajectory_frame: number | null;
+        };
         /** HTTPValidationError */
         HTTPValidationError: {
             /** Detail */
@@ -1074,6 +1294,16 @@ export interface components {
             /** Password */
             password: string;
         };
+        /** MarkerUv */
+        MarkerUv: {
+            /** Name */
+            name: string;
+            /**
+             * Uv Px
+             * @description (u, v) in the distorted image, pixel centres at integers; null if missing
+             */
+            uv_px: number[] | null;
+        };
         /** MoveEventIn */
         MoveEventIn: {
             /**
@@ -1103,6 +1333,38 @@ export interface components {
             to_s: number;
             /** Reason */
             reason?: string | null;
+        };
+        /** NoteIn */
+        NoteIn: {
+            /** Text */
+            text: string;
+        };
+        /** NoteOut */
+        NoteOut: {
+            /**
+             * Id
+             * Format: uuid
+             */
+            id: string;
+            /**
+             * Patient Id
+             * Format: uuid
+             */
+            patient_id: string;
+            /**
+             * Author Id
+             * Format: uuid
+             */
+            author_id: string;
+            /** Author Name */
+            author_name: string;
+            /**
+             * Created At
+             * Format: date-time
+             */
+            created_at: string;
+            /** Text */
+            text: string;
         };
         /** PairIn */
         PairIn: {
@@ -2096,6 +2358,60 @@ export interface operations {
             };
         };
     };
+    patients_summary: {
+        parameters: {
+            query?: {
+                /** @description Name or ref contains */
+                q?: string | null;
+                limit?: number;
+                offset?: number;
+                /** @description Sessions in the speed slope */
+                trend_sessions?: number;
+            };
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["CaseloadPage"];
+                };
+            };
+            /** @description Missing or invalid credentials */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Credentials lack the scope or role */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Payload validation failed */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+        };
+    };
     patients_get: {
         parameters: {
             query?: never;
@@ -2305,6 +2621,138 @@ export interface operations {
                 };
                 content: {
                     "application/json": components["schemas"]["PrescriptionOut"];
+                };
+            };
+            /** @description Missing or invalid credentials */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Credentials lack the scope or role */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Unknown id, or an id of another clinic */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Body or recording over the size limit */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Payload validation failed */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+        };
+    };
+    notes_list: {
+        parameters: {
+            query?: {
+                limit?: number;
+                offset?: number;
+            };
+            header?: never;
+            path: {
+                patient_id: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["NoteOut"][];
+                };
+            };
+            /** @description Missing or invalid credentials */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Credentials lack the scope or role */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Unknown id, or an id of another clinic */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Payload validation failed */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+        };
+    };
+    notes_create: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                patient_id: string;
+            };
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["NoteIn"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            201: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["NoteOut"];
                 };
             };
             /** @description Missing or invalid credentials */
@@ -3552,6 +4000,126 @@ export interface operations {
                 };
                 content: {
                     "application/json": components["schemas"]["TrajectoriesOut"];
+                };
+            };
+            /** @description Missing or invalid credentials */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Credentials lack the scope or role */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Unknown id, or an id of another clinic */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Payload validation failed */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+        };
+    };
+    analyses_frame_image: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                analysis_id: string;
+                /** @description Frame number from 0 */
+                index: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description 8-bit IR, log-scaled */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "image/png": unknown;
+                };
+            };
+            /** @description Missing or invalid credentials */
+            401: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Credentials lack the scope or role */
+            403: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Unknown id, or an id of another clinic */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+            /** @description Payload validation failed */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorBody"];
+                };
+            };
+        };
+    };
+    analyses_frame_markers: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                analysis_id: string;
+                /** @description Frame number from 0 */
+                index: number;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["FrameMarkersOut"];
                 };
             };
             /** @description Missing or invalid credentials */

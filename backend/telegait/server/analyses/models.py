@@ -6,7 +6,7 @@ import datetime as dt
 import uuid
 from typing import Any
 
-from sqlalchemy import ForeignKey, String, UniqueConstraint
+from sqlalchemy import ForeignKey, Index, String, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from telegait.server.core.db import Base, CreatedMixin, IdMixin
@@ -16,7 +16,11 @@ class Analysis(IdMixin, CreatedMixin, Base):
     """The key numbers as columns (for trends and filters), the full GaitReport as JSON."""
 
     __tablename__ = "analyses"
-    __table_args__ = (UniqueConstraint("recording_id", "pipeline_version"),)
+    __table_args__ = (
+        UniqueConstraint("recording_id", "pipeline_version"),
+        # trends, the patient list and the caseload: one patient's current analyses by time
+        Index("ix_analyses_patient_current_recorded", "patient_id", "current", "recorded_at"),
+    )
 
     recording_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("recordings.id"), index=True)
     patient_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("patients.id"), index=True)

@@ -9,6 +9,7 @@ import numpy as np
 from fastapi import APIRouter, Path, Query, Request, Response
 
 from telegait.server.analyses import exports
+from telegait.server.analyses import frames as frames_service
 from telegait.server.analyses import service as analyses_service
 from telegait.server.analyses.schemas import (
     AnalysisOut,
@@ -18,6 +19,8 @@ from telegait.server.analyses.schemas import (
     CurveOut,
     CurvesOut,
     ExportFormat,
+    FrameMarkersOut,
+    MarkerUv,
     ProgressItem,
     ProgressOut,
     ReprocessIn,
@@ -30,6 +33,7 @@ from telegait.server.analyses.schemas import (
 from telegait.server.core.deps import Admin, Ctx, DbSession, Device, ReadReports, WriteReports
 from telegait.server.core.errors import errors
 from telegait.server.patients import service as patients_service
+from telegait.server.recordings.models import Recording
 
 router = APIRouter(prefix="/api/v1", tags=["analyses"])
 agent = APIRouter(prefix="/api/v1/ingest", tags=["ingest"])
@@ -187,6 +191,53 @@ def get_trajectories(
     return TrajectoriesOut(marker_names=list(tr.marker_names), t_s=tr.t_s[::step].tolist(),
                            xyz_mm=nested, floor_normal=tr.floor_normal.tolist(),
                            floor_offset_mm=tr.floor_offset_mm)  # fmt: skip
+
+
+FrameIndex = Annotated[int, Path(ge=0, le=10_000_000, description="Frame number from 0")]
+
+
+def _analysed_frame(ctx, session, principal, analysis_id: uuid.UUID, index: int, action: str):
+    a = analyses_service.read_analysis(session=session, principal=principal,
+                                       analysis_id=analysis_id, action=action)  # fmt: skip
+    header, frame, timestamps_us = frames_service.read_frame(
+        ctx, session.get_one(Recording, a.recording_id), index
+    )
+    return a, header, frame, timestamps_us
+
+
+@router.get(
+    "/analyses/{analysis_id}/frames/{index}", operation_id="analyses_frame_image",
+    response_class=Response,
+    responses={**errors(401, 403, 404, 422), 200: {"content": {"image/png": {}},
+                                                   "description": "8-bit IR, log-scaled"}},
+)  # fmt: skip
+def get_frame_image(
+    analysis_id: uuid.UUID, index: FrameIndex, principal: ReadReports, session: DbSession,
+    ctx: Ctx,
+) -> Response:  # fmt: skip
+    """One IR frame of the analysed recording as a PNG (8 bit, log1p of the 16-bit IR)."""
+    _, _, frame, _ = _analysed_frame(ctx, session, principal, analysis_id, index, "analysis.frame")
+    return Response(content=frames_service.ir_png(frame), media_type="image/png",
+                    headers={"Cache-Control": "private, max-age=3600"})  # fmt: skip
+
+
+@router.get("/analyses/{analysis_id}/frames/{index}/markers", operation_id="analyses_frame_markers",
+            response_model=FrameMarkersOut, responses=errors(401, 403, 404, 422))  # fmt: skip
+def get_frame_markers(
+    analysis_id: uuid.UUID, index: FrameIndex, principal: ReadReports, session: DbSession,
+    ctx: Ctx,
+) -> FrameMarkersOut:  # fmt: skip
+    """The labelled markers of one frame in image coordinates (the stored trajectories
+    projected with the recording's camera)."""
+    a, header, frame, timestamps_us = _analysed_frame(ctx, session, principal, analysis_id, index,
+                                       "analysis.frame_markers")  # fmt: skip
+    tr = analyses_service.load_trajectories(ctx, a) if a.trajectories_blob_key else None
+    m = frames_service.markers_of_frame(header, frame, tr, timestamps_us)
+    return FrameMarkersOut(
+        index=m.index, timestamp_us=m.timestamp_us, width=m.width, height=m.height,
+        labelled=any(uv is not None for uv in m.uv_px), first_trajectory_frame=m.first_frame,
+        markers=[MarkerUv(name=n, uv_px=uv) for n, uv in zip(m.names, m.uv_px, strict=True)],
+    )  # fmt: skip
 
 
 @router.get(

@@ -139,3 +139,23 @@ class ProgressOut(BaseModel):
 
 
 ExportFormat = Literal["csv", "json", "c3d", "trc"]
+
+
+class MarkerUv(BaseModel):
+    name: str
+    uv_px: list[float] | None = Field(
+        description="(u, v) in the distorted image, pixel centres at integers; null if missing"
+    )
+
+
+class FrameMarkersOut(BaseModel):
+    index: int
+    timestamp_us: int
+    width: int = Field(description="Image width, px")
+    height: int = Field(description="Image height, px")
+    labelled: bool = Field(description="False for frames without labelled markers (static trial)")
+    markers: list[MarkerUv]
+    first_trajectory_frame: int | None = Field(
+        description="Recording frame of the trajectories' first sample: trajectory sample k "
+        "is recording frame first_trajectory_frame + k"
+    )

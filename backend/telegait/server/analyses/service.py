@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from sqlalchemy import select, update
+from sqlalchemy import ColumnElement, Float, case, cast, func, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -234,22 +234,26 @@ def report_at_revision(*, session: Session, analysis: Analysis, revision: int) -
     return report
 
 
-def _lookup(report: dict[str, Any], path: str) -> float | None:
-    node: Any = report
-    for key in path.split("."):
-        if isinstance(node, dict) and key in node:
-            node = node[key]
-        elif isinstance(node, list) and key.isdigit() and int(key) < len(node):
-            node = node[int(key)]
-        else:
-            return None
-    return float(node) if isinstance(node, int | float) and not isinstance(node, bool) else None
+def _report_value(parameter: str, session: Session) -> ColumnElement[Any]:
+    """A dotted report path as a number in SQL (NULL when absent or not a number).
+
+    The database extracts it (``#>`` on PostgreSQL, ``json_extract`` on SQLite), so a trend
+    never loads whole reports into the API process.
+    """
+    keys = parameter.split(".")
+    if session.get_bind().dialect.name == "sqlite":
+        path = "$" + "".join(f"[{k}]" if k.isdigit() else f".{k}" for k in keys)
+        is_number = func.json_type(Analysis.report, path).in_(("integer", "real"))
+        return case((is_number, func.json_extract(Analysis.report, path)), else_=None)
+    node = Analysis.report[tuple(int(k) if k.isdigit() else k for k in keys)]
+    is_number = func.json_typeof(node) == "number"
+    return case((is_number, cast(node.as_string(), Float)), else_=None)
 
 
 def trend(
     *, session: Session, principal: Principal, patient_id: uuid.UUID, parameter: str,
     since: Any, until: Any,
-) -> list[tuple[Analysis, float | None]]:  # fmt: skip
+) -> list[tuple[uuid.UUID, Any, str, float | None]]:  # fmt: skip
     """Values of ``parameter`` over time: a key column, or a dotted path into the report."""
     patients_service.get_patient(session=session, clinic_id=principal.clinic_id,
                                  patient_id=patient_id)  # fmt: skip
@@ -261,18 +265,14 @@ def trend(
         where.append(Analysis.recorded_at >= since)
     if until is not None:
         where.append(Analysis.recorded_at < until)
-    if column:
-        q = select(Analysis.id, Analysis.recorded_at, Analysis.status,
-                   getattr(Analysis, parameter)).where(*where)  # fmt: skip
-    else:
-        q = select(Analysis.id, Analysis.recorded_at, Analysis.status,
-                   Analysis.report).where(*where)  # fmt: skip
-    rows = session.execute(q.order_by(Analysis.recorded_at, Analysis.id)).all()
+    value = getattr(Analysis, parameter) if column else _report_value(parameter, session)
+    rows = session.execute(
+        select(Analysis.id, Analysis.recorded_at, Analysis.status, value)
+        .where(*where).order_by(Analysis.recorded_at, Analysis.id)
+    ).all()  # fmt: skip
     audit_service.record(session=session, actor=principal, action="analysis.trend",
                          patient_id=patient_id, detail={"parameter": parameter})  # fmt: skip
-    if column:
-        return [(r[0], r[1], r[2], r[3]) for r in rows]
-    return [(r[0], r[1], r[2], _lookup(r[3], parameter)) for r in rows]
+    return [(r[0], r[1], r[2], None if r[3] is None else float(r[3])) for r in rows]
 
 
 def load_trajectories(ctx: ServerContext, analysis: Analysis):

@@ -166,3 +166,33 @@ def open_blob_store(url: str, endpoint_url: str | None = None, region: str = "us
     if parsed.scheme == "s3":
         return S3BlobStore(parsed.netloc, parsed.path, endpoint_url, region)
     raise ValueError(f"blob_url must start with file:// or s3://, got {url!r}")
+
+
+class LocalCopies:
+    """Blobs downloaded once into a temporary folder and reused: the newest ``max_files``
+    (the viewer asks for many frames of one recording, each a seek into the same file)."""
+
+    def __init__(self, blobs: BlobStore, max_files: int = 4) -> None:
+        import itertools
+        import threading
+        from collections import OrderedDict
+
+        self.blobs, self.max_files = blobs, max_files
+        self._dir = tempfile.TemporaryDirectory(prefix="telegait-blobs-")
+        self._paths: OrderedDict[str, Path] = OrderedDict()
+        self._lock = threading.Lock()
+        self._names = itertools.count()
+
+    def path(self, key: str) -> Path:
+        """A local file with the blob's bytes (BlobNotFoundError when it does not exist)."""
+        with self._lock:
+            if key in self._paths:
+                self._paths.move_to_end(key)
+                return self._paths[key]
+            dest = Path(self._dir.name) / f"{next(self._names)}-{Path(key).name}"
+            self.blobs.download_file(_check_key(key), dest)
+            self._paths[key] = dest
+            while len(self._paths) > self.max_files:
+                # a reader still holding the evicted file keeps its open handle (POSIX)
+                self._paths.popitem(last=False)[1].unlink(missing_ok=True)
+            return dest

@@ -10,7 +10,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 import telegait.server.models  # noqa: F401  (every mapper configured before first use)
 from telegait.config import Settings
-from telegait.server.core.blobs import BlobStore, open_blob_store
+from telegait.server.core.blobs import BlobStore, LocalCopies, open_blob_store
 from telegait.server.core.config import ServerConfig, resolve
 from telegait.server.core.db import make_engine, make_sessionmaker
 from telegait.server.core.queue import JobQueue
@@ -36,6 +36,11 @@ class ServerContext:
     def blobs(self) -> BlobStore:
         s = self.config.settings
         return open_blob_store(self.config.blob_url, s.s3_endpoint_url, s.s3_region)
+
+    @cached_property
+    def local_copies(self) -> LocalCopies:
+        """Recordings the API reads frames of, downloaded once per process."""
+        return LocalCopies(self.blobs)
 
     @cached_property
     def queue(self) -> JobQueue:

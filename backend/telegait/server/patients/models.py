@@ -5,7 +5,7 @@ from __future__ import annotations
 import datetime as dt
 import uuid
 
-from sqlalchemy import ForeignKey, String, UniqueConstraint
+from sqlalchemy import ForeignKey, Index, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from telegait.server.core.db import Base, CreatedMixin, IdMixin, utcnow
@@ -13,7 +13,11 @@ from telegait.server.core.db import Base, CreatedMixin, IdMixin, utcnow
 
 class Patient(IdMixin, CreatedMixin, Base):
     __tablename__ = "patients"
-    __table_args__ = (UniqueConstraint("clinic_id", "ref"),)
+    __table_args__ = (
+        UniqueConstraint("clinic_id", "ref"),
+        # the patient list's order within a clinic
+        Index("ix_patients_clinic_name", "clinic_id", "display_name", "id"),
+    )
 
     clinic_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("clinics.id"), index=True)
     ref: Mapped[str] = mapped_column(String(64))
@@ -30,3 +34,14 @@ class Prescription(IdMixin, Base):
     passes_per_session: Mapped[int]
     updated_by: Mapped[uuid.UUID | None] = mapped_column(ForeignKey("users.id"))
     updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+
+
+class PatientNote(IdMixin, CreatedMixin, Base):
+    """A clinician's note on a patient (who, when, what); never edited."""
+
+    __tablename__ = "patient_notes"
+    __table_args__ = (Index("ix_patient_notes_patient_created", "patient_id", "created_at"),)
+
+    patient_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("patients.id"))
+    author_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("users.id"))
+    text: Mapped[str] = mapped_column(Text)

@@ -8,8 +8,12 @@ from fastapi import APIRouter, Query
 from telegait.server.audit import service as audit_service
 from telegait.server.core.deps import DbSession, ReadPatients, WritePatients
 from telegait.server.core.errors import errors
+from telegait.server.patients import caseload as caseload_service
 from telegait.server.patients import service as patients_service
 from telegait.server.patients.schemas import (
+    CaseloadPage,
+    NoteIn,
+    NoteOut,
     PatientIn,
     PatientOut,
     PatientPage,
@@ -36,15 +40,32 @@ def list_patients(
         session=session, principal=principal, q=q, limit=limit, offset=offset
     )
     items = [
-        PatientSummary(
-            **PatientOut.model_validate(p).model_dump(),
-            n_sessions=n,
-            last_session_at=last,
-            last_walking_speed_m_s=speed,
-        )
+        PatientSummary(**p._mapping, n_sessions=n, last_session_at=last,
+                       last_walking_speed_m_s=speed)
         for p, n, last, speed in rows
-    ]
+    ]  # fmt: skip
     return PatientPage(items=items, total=total, limit=limit, offset=offset)
+
+
+@router.get("/summary", operation_id="patients_summary", response_model=CaseloadPage,
+            responses=errors(401, 403, 422))  # fmt: skip
+def caseload_summary(
+    principal: ReadPatients,
+    session: DbSession,
+    q: Annotated[str | None, Query(max_length=100, description="Name or ref contains")] = None,
+    limit: Annotated[int, Query(ge=1, le=500)] = 50,
+    offset: Annotated[int, Query(ge=0, le=1_000_000)] = 0,
+    trend_sessions: Annotated[int, Query(ge=2, le=100,
+                                         description="Sessions in the speed slope")] = 10,
+) -> CaseloadPage:  # fmt: skip
+    """The caseload in one request: per patient the last session (also a failed one), the last
+    walking speed and its trend, sessions against the prescription, and the flags."""
+    items, total = caseload_service.caseload(session=session, principal=principal, q=q,
+                                             limit=limit, offset=offset,
+                                             trend_sessions=trend_sessions)  # fmt: skip
+    return CaseloadPage(items=items, total=total, limit=limit, offset=offset,
+                        speed_mdc_m_s=caseload_service.SPEED_MDC_M_S,
+                        adherence_days=caseload_service.ADHERENCE_DAYS)  # fmt: skip
 
 
 @router.post("", operation_id="patients_create", response_model=PatientOut, status_code=201,
@@ -101,3 +122,31 @@ def set_prescription(
         session=session, principal=principal, patient_id=patient_id, data=body
     )
     return PrescriptionOut.model_validate(rx)
+
+
+@router.get("/{patient_id}/notes", operation_id="notes_list", response_model=list[NoteOut],
+            responses=errors(401, 403, 404, 422))  # fmt: skip
+def list_notes(
+    patient_id: uuid.UUID,
+    principal: ReadPatients,
+    session: DbSession,
+    limit: Annotated[int, Query(ge=1, le=500)] = 100,
+    offset: Annotated[int, Query(ge=0, le=1_000_000)] = 0,
+) -> list[NoteOut]:
+    """The clinicians' notes on the patient, newest first."""
+    rows = patients_service.list_notes(
+        session=session, principal=principal, patient_id=patient_id, limit=limit, offset=offset
+    )
+    return [NoteOut.model_validate(r) for r in rows]
+
+
+@router.post("/{patient_id}/notes", operation_id="notes_create", response_model=NoteOut,
+             status_code=201, responses=errors(401, 403, 404, 413, 422))  # fmt: skip
+def add_note(
+    patient_id: uuid.UUID, body: NoteIn, principal: WritePatients, session: DbSession
+) -> NoteOut:
+    """Add a note (a clinician's, with their name and the time); notes are never edited."""
+    note, author = patients_service.add_note(session=session, principal=principal,
+                                             patient_id=patient_id, text=body.text)  # fmt: skip
+    return NoteOut(id=note.id, patient_id=note.patient_id, author_id=note.author_id,
+                   author_name=author, created_at=note.created_at, text=note.text)  # fmt: skip

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import datetime as dt
 import uuid
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -56,3 +57,53 @@ class PrescriptionOut(BaseModel):
     sessions_per_week: int
     passes_per_session: int
     updated_at: dt.datetime
+
+
+class CaseloadFlag(BaseModel):
+    kind: Literal["failed", "decline", "improve", "adherence", "none-recorded"]
+    severity: int = Field(description="3 most serious, 0 good news")
+    text: str
+
+
+class CaseloadItem(PatientSummary):
+    last_recording_at: dt.datetime | None = Field(
+        description="The last session recording, also one whose processing failed"
+    )
+    last_failed_reason: str | None = Field(
+        description="Why the last session recording failed (its job or its analysis), or null"
+    )
+    walking_speed_slope_m_s_per_month: float | None = Field(
+        description="Least-squares slope of the last trend_sessions walking speeds, per 30 days"
+    )
+    walking_speed_change_m_s: float | None = Field(
+        description="Mean of the last 3 sessions minus the mean of the first 5 (baseline)"
+    )
+    sessions_7d: int = Field(description="Session recordings in the last 7 days")
+    sessions_28d: int = Field(description="Session recordings in the last 28 days")
+    sessions_per_week: int = Field(description="Prescribed")
+    adherence_pct: float = Field(description="sessions_28d against the prescription over 28 days")
+    flags: list[CaseloadFlag] = Field(description="Most serious first")
+
+
+class CaseloadPage(BaseModel):
+    items: list[CaseloadItem]
+    total: int
+    limit: int
+    offset: int
+    speed_mdc_m_s: float = Field(description="Change of walking speed flagged (docs/service.md)")
+    adherence_days: int
+
+
+class NoteIn(Strict):
+    text: str = Field(min_length=1, max_length=5000)
+
+
+class NoteOut(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+    id: uuid.UUID
+    patient_id: uuid.UUID
+    author_id: uuid.UUID
+    author_name: str
+    created_at: dt.datetime
+    text: str

@@ -7,17 +7,19 @@ nothing about other clinics (docs/service.md, "Clinic isolation").
 from __future__ import annotations
 
 import uuid
+from typing import Any
 
 from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from telegait.server.accounts.models import User
 from telegait.server.analyses.models import Analysis
 from telegait.server.audit import service as audit_service
 from telegait.server.core.db import utcnow
-from telegait.server.core.errors import Conflict, NotFound
+from telegait.server.core.errors import Conflict, Forbidden, NotFound
 from telegait.server.core.security import Principal
-from telegait.server.patients.models import Patient, Prescription
+from telegait.server.patients.models import Patient, PatientNote, Prescription
 from telegait.server.patients.schemas import PatientIn, PatientPatch, PrescriptionIn
 
 DEFAULT_PRESCRIPTION = {"sessions_per_week": 3, "passes_per_session": 10}
@@ -76,47 +78,59 @@ def update_patient(
     return patient
 
 
-def list_patients(
-    *, session: Session, principal: Principal, q: str | None, limit: int, offset: int
-) -> tuple[list[tuple[Patient, int, object, float | None]], int]:
-    """Patients with their session count, last session time and last walking speed."""
-    where = [Patient.clinic_id == principal.clinic_id]
+PATIENT_COLUMNS = (Patient.id, Patient.ref, Patient.display_name, Patient.height_mm,
+                   Patient.birth_year, Patient.created_at)  # fmt: skip
+
+
+def patient_page(
+    *, session: Session, clinic_id: uuid.UUID, q: str | None, limit: int, offset: int
+) -> tuple[list[Any], int]:
+    """One page of the clinic's patients (their columns only, by name) and the total."""
+    where = [Patient.clinic_id == clinic_id]
     if q:
         pattern = f"%{q.lower()}%"
         where.append(func.lower(Patient.display_name).like(pattern)
                      | func.lower(Patient.ref).like(pattern))  # fmt: skip
     total = session.scalar(select(func.count()).select_from(Patient).where(*where)) or 0
-    stats = (
-        select(Analysis.patient_id, func.count().label("n"),
-               func.max(Analysis.recorded_at).label("last"))
-        .where(Analysis.current.is_(True))
-        .group_by(Analysis.patient_id)
+    rows = session.execute(
+        select(*PATIENT_COLUMNS).where(*where)
+        .order_by(Patient.display_name, Patient.id).limit(limit).offset(offset)
+    ).all()  # fmt: skip
+    return list(rows), total
+
+
+def latest_speeds(
+    *, session: Session, patient_ids: list[uuid.UUID]
+) -> dict[uuid.UUID, tuple[int, Any, float | None]]:
+    """Per patient: number of current analyses, the last one's time and walking speed."""
+    if not patient_ids:
+        return {}
+    ranked = (
+        select(Analysis.patient_id, Analysis.recorded_at, Analysis.walking_speed_m_s,
+               func.count().over(partition_by=Analysis.patient_id).label("n"),
+               func.row_number().over(partition_by=Analysis.patient_id,
+                                      order_by=(Analysis.recorded_at.desc(), Analysis.id))
+               .label("rn"))
+        .where(Analysis.patient_id.in_(patient_ids), Analysis.current.is_(True))
         .subquery()
     )  # fmt: skip
     rows = session.execute(
-        select(Patient, stats.c.n, stats.c.last)
-        .outerjoin(stats, stats.c.patient_id == Patient.id)
-        .where(*where)
-        .order_by(Patient.display_name, Patient.id)
-        .limit(limit)
-        .offset(offset)
-    ).all()
-    last_speed: dict[uuid.UUID, float | None] = {}
-    wanted = [(p.id, last) for p, _, last in rows if last is not None]
-    if wanted:
-        ids = [pid for pid, _ in wanted]
-        for pid, recorded_at, speed in session.execute(
-            select(Analysis.patient_id, Analysis.recorded_at, Analysis.walking_speed_m_s).where(
-                Analysis.patient_id.in_(ids),
-                Analysis.current.is_(True),
-                Analysis.recorded_at.in_([last for _, last in wanted]),
-            )
-        ):
-            if dict(wanted).get(pid) == recorded_at:
-                last_speed[pid] = speed
+        select(ranked.c.patient_id, ranked.c.n, ranked.c.recorded_at, ranked.c.walking_speed_m_s)
+        .where(ranked.c.rn == 1)
+    )  # fmt: skip
+    return {pid: (n, last, speed) for pid, n, last, speed in rows}
+
+
+def list_patients(
+    *, session: Session, principal: Principal, q: str | None, limit: int, offset: int
+) -> tuple[list[tuple[Any, int, Any, float | None]], int]:
+    """Patients with their session count, last session time and last walking speed."""
+    rows, total = patient_page(session=session, clinic_id=principal.clinic_id, q=q,
+                               limit=limit, offset=offset)  # fmt: skip
+    stats = latest_speeds(session=session, patient_ids=[r.id for r in rows])
     audit_service.record(session=session, actor=principal, action="patient.list",
                          detail={"n": len(rows), "offset": offset})  # fmt: skip
-    return [(p, n or 0, last, last_speed.get(p.id)) for p, n, last in rows], total
+    return [(r, *stats.get(r.id, (0, None, None))) for r in rows], total
 
 
 def get_prescription(*, session: Session, patient_id: uuid.UUID) -> Prescription:
@@ -147,3 +161,36 @@ def set_prescription(
                          patient_id=patient_id, resource_type="prescription",
                          detail=data.model_dump())  # fmt: skip
     return rx
+
+
+def list_notes(
+    *, session: Session, principal: Principal, patient_id: uuid.UUID, limit: int, offset: int
+) -> list[Any]:
+    """The patient's notes with their author's name, newest first, audited."""
+    get_patient(session=session, clinic_id=principal.clinic_id, patient_id=patient_id)
+    rows = session.execute(
+        select(PatientNote.id, PatientNote.patient_id, PatientNote.author_id,
+               User.name.label("author_name"), PatientNote.created_at, PatientNote.text)
+        .join(User, User.id == PatientNote.author_id)
+        .where(PatientNote.patient_id == patient_id)
+        .order_by(PatientNote.created_at.desc(), PatientNote.id).limit(limit).offset(offset)
+    ).all()  # fmt: skip
+    audit_service.record(session=session, actor=principal, action="note.list",
+                         patient_id=patient_id, detail={"n": len(rows)})  # fmt: skip
+    return rows
+
+
+def add_note(
+    *, session: Session, principal: Principal, patient_id: uuid.UUID, text: str
+) -> tuple[PatientNote, str]:
+    """A clinician's note (an API key has no author: 403), audited; (note, author name)."""
+    if principal.kind != "user":
+        raise Forbidden("notes are written by a clinician, not an API key")
+    get_patient(session=session, clinic_id=principal.clinic_id, patient_id=patient_id)
+    note = PatientNote(patient_id=patient_id, author_id=principal.id, text=text)
+    session.add(note)
+    session.flush()
+    audit_service.record(session=session, actor=principal, action="note.create",
+                         patient_id=patient_id, resource_type="patient_note",
+                         resource_id=note.id)  # fmt: skip
+    return note, session.get_one(User, principal.id).name

@@ -6,7 +6,7 @@ import datetime as dt
 import uuid
 from typing import Any
 
-from sqlalchemy import BigInteger, ForeignKey, String, Text, UniqueConstraint
+from sqlalchemy import BigInteger, ForeignKey, Index, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from telegait.server.core.db import Base, CreatedMixin, IdMixin
@@ -14,7 +14,11 @@ from telegait.server.core.db import Base, CreatedMixin, IdMixin
 
 class Recording(IdMixin, CreatedMixin, Base):
     __tablename__ = "recordings"
-    __table_args__ = (UniqueConstraint("device_id", "uid"),)
+    __table_args__ = (
+        UniqueConstraint("device_id", "uid"),
+        # the caseload's last session and adherence: one patient's sessions by time
+        Index("ix_recordings_patient_kind_recorded", "patient_id", "kind", "recorded_at"),
+    )
 
     patient_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("patients.id"), index=True)
     device_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("devices.id"), index=True)

@@ -1,10 +1,8 @@
 import { useDeferredValue, useMemo, useState } from "react";
 import { Link } from "react-router-dom";
-import { adherence, attentionScore, flagsFor, slopePerMonth, strokeClass,
-         type Flag } from "../../lib/clinical";
+import { attentionScore, strokeClass } from "../../lib/clinical";
 import { fmtDate, fmtNum } from "../../lib/format";
-import { usePatients } from "./api/listPatients";
-import { usePatientSignals } from "./api/getPatientSignals";
+import { useCaseload } from "./api/getCaseload";
 
 type SortKey = "attention" | "name" | "last" | "speed" | "trend";
 
@@ -12,20 +10,16 @@ export function CaseloadPage() {
   const [q, setQ] = useState("");
   const [sort, setSort] = useState<SortKey>("attention");
   const deferredQ = useDeferredValue(q);
-  const patients = usePatients(deferredQ.trim());
-  const items = patients.data?.items ?? [];
-  const signals = usePatientSignals(items.map((p) => p.id));
-  const loaded = signals.filter((s) => s.isSuccess).length;
+  const patients = useCaseload(deferredQ.trim());
 
   const rows = useMemo(() => {
-    const out = items.map((p, i) => {
-      const s = signals[i]?.data;
-      const flags: Flag[] = s ? flagsFor(s) : [];
-      const slope = s ? slopePerMonth(s.speeds.slice(-10)) : null;
-      return { p, s, flags, slope, score: attentionScore(flags),
-               adherence: s ? adherence(s) : null,
-               last: p.last_session_at ? new Date(p.last_session_at).getTime() : 0,
-               lastAny: s?.sessionTimes[0] ?? (p.last_session_at ? new Date(p.last_session_at).getTime() : 0) };
+    const days = patients.data?.adherence_days ?? 28;
+    const out = (patients.data?.items ?? []).map((p) => {
+      const prescribed = Math.round((p.sessions_per_week * days) / 7);
+      return { p, flags: p.flags, slope: p.walking_speed_slope_m_s_per_month,
+               score: attentionScore(p.flags),
+               adherence: { done: p.sessions_28d, prescribed, pct: p.adherence_pct },
+               lastAny: p.last_recording_at ? new Date(p.last_recording_at).getTime() : 0 };
     });
     const by: Record<SortKey, (a: (typeof out)[0], b: (typeof out)[0]) => number> = {
       attention: (a, b) => b.score - a.score || a.p.display_name.localeCompare(b.p.display_name),
@@ -35,7 +29,7 @@ export function CaseloadPage() {
       trend: (a, b) => (a.slope ?? 0) - (b.slope ?? 0),
     };
     return out.sort(by[sort]);
-  }, [items, signals, sort]);
+  }, [patients.data, sort]);
 
   const counts = useMemo(() => {
     const c = { failed: 0, decline: 0, adherence: 0, improve: 0 };
@@ -53,7 +47,6 @@ export function CaseloadPage() {
         <span className="pill good">{counts.improve} improving</span>
         <span className="muted" aria-live="polite">
           {patients.data ? `${patients.data.total} patients` : "Loading patients..."}
-          {items.length > 0 && loaded < items.length ? ` - checking ${loaded}/${items.length}` : ""}
         </span>
       </section>
       <div className="toolbar">
@@ -78,12 +71,12 @@ export function CaseloadPage() {
               <th scope="col">Last session</th>
               <th scope="col">Walking speed (m/s)</th>
               <th scope="col">Trend (m/s per month)</th>
-              <th scope="col">Adherence (28 days)</th>
+              <th scope="col">Adherence ({patients.data?.adherence_days ?? 28} days)</th>
               <th scope="col">Flags</th>
             </tr>
           </thead>
           <tbody>
-            {rows.map(({ p, flags, slope, adherence: a, lastAny, s }) => (
+            {rows.map(({ p, flags, slope, adherence: a, lastAny }) => (
               <tr key={p.id} data-testid="patient-row">
                 <td><Link to={`/patients/${p.id}`}>{p.display_name}</Link>
                   <div className="muted small">{p.ref}</div></td>
@@ -94,9 +87,9 @@ export function CaseloadPage() {
                   <span className={slope < -0.02 ? "down" : slope > 0.02 ? "up" : ""}>
                     {slope > 0.02 ? "▲ " : slope < -0.02 ? "▼ " : "● "}{slope >= 0 ? "+" : ""}{slope.toFixed(3)}
                   </span>)}</td>
-                <td>{a ? `${a.done}/${a.prescribed} (${Math.round(a.pct)} %)` : s ? "-" : "..."}</td>
+                <td>{`${a.done}/${a.prescribed} (${Math.round(a.pct)} %)`}</td>
                 <td>
-                  {flags.length === 0 && s && <span className="muted">none</span>}
+                  {flags.length === 0 && <span className="muted">none</span>}
                   <ul className="flags">
                     {flags.map((f) => (
                       <li key={f.kind} className={`flag flag-${f.kind}`}>{f.text}</li>))}

@@ -2,6 +2,7 @@ import { useCallback, useEffect, useMemo, useRef, useState } from "react";
 import { Link, useParams } from "react-router-dom";
 import { Chart } from "../../components/Chart";
 import { useAnalysis } from "./api/getAnalysis";
+import { useFrame } from "./api/getFrame";
 import { useTrajectories } from "./api/getTrajectories";
 import { buildScene, frameAt, SEGMENTS, type Scene, type Vec } from "./scene";
 
@@ -61,6 +62,28 @@ function draw(ctx: CanvasRenderingContext2D, scene: Scene, f: number, view: "sid
   ctx.fillText(`t = ${scene.t[f].toFixed(2)} s   frame ${f + 1}/${scene.t.length}`, 10, 18);
 }
 
+type CameraFrame = NonNullable<ReturnType<typeof useFrame>["data"]>;
+
+/** The IR frame scaled into the canvas with the labelled markers on top (image pixels). */
+function drawCamera(ctx: CanvasRenderingContext2D, cam: CameraFrame, t: number, label: string) {
+  const { width: w, height: h } = ctx.canvas;
+  const { width: iw, height: ih } = cam.markers;
+  const s = Math.min(w / iw, h / ih);
+  const ox = (w - iw * s) / 2; const oy = (h - ih * s) / 2;
+  ctx.fillStyle = "#10151c";
+  ctx.fillRect(0, 0, w, h);
+  ctx.imageSmoothingEnabled = false;
+  ctx.drawImage(cam.image, ox, oy, iw * s, ih * s);
+  for (const m of cam.markers.markers) {
+    if (!m.uv_px) continue;
+    ctx.fillStyle = m.name.startsWith("L") ? "#9fd0ff" : "#ffb3b3";
+    ctx.beginPath(); ctx.arc(ox + (m.uv_px[0] + 0.5) * s, oy + (m.uv_px[1] + 0.5) * s, 4, 0, Math.PI * 2); ctx.fill();
+  }
+  ctx.fillStyle = "#fff";
+  ctx.font = "13px system-ui";
+  ctx.fillText(`t = ${t.toFixed(2)} s   ${label}`, 10, 18);
+}
+
 export function ViewerPage() {
   const { analysisId = "" } = useParams();
   const a = useAnalysis(analysisId);
@@ -68,7 +91,7 @@ export function ViewerPage() {
   const scene = useMemo(() => (tr.data ? buildScene(tr.data) : null), [tr.data]);
   const [frame, setFrame] = useState(0);
   const [playing, setPlaying] = useState(false);
-  const [view, setView] = useState<"side" | "3d">("side");
+  const [view, setView] = useState<"side" | "3d" | "camera">("side");
   const [yaw, setYaw] = useState(-0.6);
   const canvas = useRef<HTMLCanvasElement>(null);
   const frameRef = useRef(0);
@@ -77,6 +100,11 @@ export function ViewerPage() {
   const yawRef = useRef(yaw);
   yawRef.current = yaw;
   const n = scene?.t.length ?? 0;
+  // Camera view: trajectory sample k is recording frame first_trajectory_frame + k (asked
+  // once with frame 0); frames are fetched while paused, playback draws the trajectories.
+  const first = useFrame(analysisId, view === "camera" ? 0 : null);
+  const offset = first.data?.markers.first_trajectory_frame;
+  const cam = useFrame(analysisId, view === "camera" && !playing && offset != null ? offset + frame : null);
 
   const events = useMemo<Ev[]>(() => {
     const r = a.data?.report as { sides?: Record<string, { heel_strike_s: number[]; toe_off_s: number[] }> } | undefined;
@@ -91,8 +119,11 @@ export function ViewerPage() {
   useEffect(() => {
     frameRef.current = frame;
     const ctx = canvas.current?.getContext("2d");
-    if (ctx && scene) draw(ctx, scene, Math.min(frame, n - 1), view, yaw, 0.35);
-  }, [scene, frame, view, yaw, n]);
+    if (!ctx || !scene) return;
+    const f = Math.min(frame, n - 1);
+    if (view === "camera" && cam.data) drawCamera(ctx, cam.data, scene.t[f], `frame ${f + 1}/${n} (IR)`);
+    else draw(ctx, scene, f, view === "3d" ? "3d" : "side", yaw, 0.35);
+  }, [scene, frame, view, yaw, n, cam.data]);
 
   // Playback at the recording's rate (t_s), one canvas draw per animation frame.
   useEffect(() => {
@@ -106,7 +137,7 @@ export function ViewerPage() {
       const t = scene.t[0] + ((start + (now - t0) / 1000) % (scene.t[n - 1] - scene.t[0]));
       const f = frameAt(scene.t, t);
       const ctx = canvas.current?.getContext("2d");
-      if (ctx) draw(ctx, scene, f, viewRef.current, yawRef.current, 0.35); // no React render per frame
+      if (ctx) draw(ctx, scene, f, viewRef.current === "3d" ? "3d" : "side", yawRef.current, 0.35); // no React render per frame
       frameRef.current = f;
       if (stats.frames % 10 === 0) setFrame(f); // slider and label at ~6 Hz
       stats.frames++;
@@ -155,14 +186,17 @@ export function ViewerPage() {
       <nav aria-label="Breadcrumb" className="crumbs"><Link to="/">Caseload</Link> /{" "}
         {a.data && <Link to={`/patients/${a.data.patient_id}`}>Patient</Link>} / <Link to={`/analyses/${analysisId}`}>Report</Link> / Viewer</nav>
       <h1>Session viewer</h1>
-      <p className="notice small">Showing the labelled 3D marker trajectories. The IR frames are not shown: the service has no
-        route that serves a recording's frames yet.</p>
+      <p className="notice small">
+        {view !== "camera" ? "Showing the labelled 3D marker trajectories; the camera view shows the IR frames under the markers."
+          : first.isError || (first.data && offset == null) ? "No IR frames for this session: showing the trajectories."
+          : playing ? "IR frames are shown while paused; playback draws the trajectories."
+          : "IR frame (log scale) with the labelled markers."}</p>
       {tr.isError && <p role="alert" className="error">No trajectories: {String(tr.error)}</p>}
       {!scene ? <p className="muted">Loading trajectories...</p> : (
         <div className="viewer">
           <div>
             <canvas ref={canvas} width={720} height={420} tabIndex={0} onKeyDown={onKey} data-testid="viewer-canvas"
-                    aria-label={`Marker view, ${view === "side" ? "side" : "3D"}; space plays, arrow keys step`}
+                    aria-label={`Marker view, ${view === "side" ? "side" : view === "3d" ? "3D" : "camera"}; space plays, arrow keys step`}
                     role="img"
                     onPointerMove={(e) => { if (view === "3d" && e.buttons) setYaw((y) => y + e.movementX * 0.01); }} />
             <div className="toolbar" role="group" aria-label="Playback">
@@ -174,8 +208,9 @@ export function ViewerPage() {
                      onChange={(e) => { setPlaying(false); setFrame(Number(e.target.value)); }} />
               <span data-testid="frame-label">{frame + 1} / {n}</span>
               <label htmlFor="view">View</label>
-              <select id="view" value={view} onChange={(e) => setView(e.target.value as "side" | "3d")}>
+              <select id="view" value={view} onChange={(e) => setView(e.target.value as "side" | "3d" | "camera")}>
                 <option value="side">Side (sagittal)</option><option value="3d">3D (drag to rotate)</option>
+                <option value="camera">Camera (IR frame)</option>
               </select>
             </div>
           </div>

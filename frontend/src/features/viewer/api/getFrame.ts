@@ -1,0 +1,22 @@
+import { queryOptions, useQuery } from "@tanstack/react-query";
+import { api, unwrap } from "../../../api/client";
+
+/** One recording frame for the camera view: the IR image (PNG, decoded to a bitmap) and the
+ * labelled markers projected to its pixels. Fails when the service has no frames for the
+ * analysis; the viewer then keeps its trajectory drawing. */
+async function fetchFrame(analysisId: string, index: number) {
+  const path = { analysis_id: analysisId, index };
+  const [png, markers] = await Promise.all([
+    unwrap(api.GET("/api/v1/analyses/{analysis_id}/frames/{index}",
+                   { params: { path }, parseAs: "blob" })),
+    unwrap(api.GET("/api/v1/analyses/{analysis_id}/frames/{index}/markers", { params: { path } })),
+  ]);
+  return { image: await createImageBitmap(png as Blob), markers };
+}
+
+export const frameQuery = (analysisId: string, index: number | null) =>
+  queryOptions({ queryKey: ["analyses", analysisId, "frames", index], staleTime: Infinity,
+                 retry: false, enabled: index !== null,
+                 queryFn: () => fetchFrame(analysisId, index ?? 0) });
+export const useFrame = (analysisId: string, index: number | null) =>
+  useQuery(frameQuery(analysisId, index));

@@ -1,0 +1,212 @@
+"""The dashboard's routes: caseload summary, patient notes, frames for the viewer."""
+
+from __future__ import annotations
+
+import datetime as dt
+import io
+import uuid
+
+import cv2
+import numpy as np
+import pytest
+from recordings_util import upload, write_recording
+from sqlalchemy import insert, select
+
+from telegait.server.analyses.models import Analysis
+from telegait.server.audit.models import AuditEvent
+from telegait.server.core.db import session_scope
+from telegait.server.devices.models import Device
+from telegait.server.jobs.models import Job
+from telegait.server.jobs.worker import run_job
+from telegait.server.recordings.models import Recording
+
+
+def _seed_sessions(db, patient_id: str, speeds: list[float | None], *, every_days: float = 1.0,
+                   failed_last: str | None = None) -> None:  # fmt: skip
+    """One session recording and current analysis a day per speed, the last one today."""
+    pid, now = uuid.UUID(patient_id), dt.datetime.now(dt.UTC)
+    device = uuid.uuid4()
+    db.execute(insert(Device).values(id=device, patient_id=pid, name="seed",
+                                     token_hash=uuid.uuid4().hex, created_at=now))  # fmt: skip
+    for j, speed in enumerate(speeds):
+        rid, when = uuid.uuid4(), now - dt.timedelta(days=every_days * (len(speeds) - 1 - j))
+        db.execute(insert(Recording).values(id=rid, patient_id=pid, device_id=device,
+                                            uid=uuid.uuid4().hex, kind="session",
+                                            state="complete", received_bytes=0,
+                                            recorded_at=when, created_at=when))  # fmt: skip
+        last = j == len(speeds) - 1
+        if last and failed_last:
+            db.execute(insert(Job).values(id=uuid.uuid4(), kind="recordings.process",
+                                          recording_id=rid, args={}, state="failed",
+                                          attempts=2, max_attempts=2, next_attempt_at=now,
+                                          last_error=failed_last, created_at=now))  # fmt: skip
+            continue
+        db.execute(insert(Analysis).values(
+            id=uuid.uuid4(), recording_id=rid, patient_id=pid, pipeline_version="t",
+            recorded_at=when, status="ok", walking_speed_m_s=speed, n_strides_used=4,
+            report={"status": "ok", "reasons": []}, current=True, created_at=when, revision=0,
+        ))  # fmt: skip
+    db.flush()
+
+
+def test_caseload_summary_gives_every_patients_signals_and_flags_in_one_request(
+    client, db, clinic, other_clinic
+):
+    declining = clinic.patient("c-1", "Cara Decline")
+    _seed_sessions(db, declining, [1.0] * 5 + [0.95, 0.8, 0.8, 0.8], every_days=3)
+    failing = clinic.patient("c-2", "Finn Failed")
+    _seed_sessions(db, failing, [0.6] * 12, failed_last="calibration: too_few_markers")
+    never = clinic.patient("c-3", "Nina Never")
+    other_clinic.patient("x-1", "Other Clinic")
+    r = client.get("/api/v1/patients/summary", headers=clinic.clinician)
+    assert r.status_code == 200, r.text
+    page = r.json()
+    assert page["total"] == 3 and page["speed_mdc_m_s"] == 0.10
+    by_id = {p["id"]: p for p in page["items"]}
+    assert set(by_id) == {declining, failing, never}
+
+    d = by_id[declining]
+    assert d["last_walking_speed_m_s"] == 0.8 and d["n_sessions"] == 9
+    assert d["walking_speed_change_m_s"] == pytest.approx(0.8 - 1.0)
+    assert d["walking_speed_slope_m_s_per_month"] < 0
+    assert d["sessions_7d"] == 3 and d["sessions_28d"] == 9  # days 0, 3, 6 / 0..24
+    assert d["sessions_per_week"] == 3 and d["adherence_pct"] == pytest.approx(100 * 9 / 12)
+    assert [f["kind"] for f in d["flags"]] == ["decline"]
+    assert d["last_failed_reason"] is None
+
+    f = by_id[failing]
+    assert f["last_failed_reason"] == "calibration: too_few_markers"
+    assert f["flags"][0]["kind"] == "failed" and "too_few_markers" in f["flags"][0]["text"]
+    # the failed session counts as the last session, the speed is the last analysed one
+    assert f["last_recording_at"] > f["last_session_at"] and f["last_walking_speed_m_s"] == 0.6
+    assert f["walking_speed_slope_m_s_per_month"] == pytest.approx(0.0, abs=1e-9)
+
+    n = by_id[never]
+    assert n["n_sessions"] == 0 and n["last_recording_at"] is None
+    assert [x["kind"] for x in n["flags"]] == ["none-recorded"]
+
+    # a prescription of 7 a week makes the declining patient non-adherent too
+    client.put(f"/api/v1/patients/{declining}/prescription", headers=clinic.clinician,
+               json={"sessions_per_week": 7, "passes_per_session": 10})  # fmt: skip
+    d = next(p for p in client.get("/api/v1/patients/summary", headers=clinic.clinician)
+             .json()["items"] if p["id"] == declining)  # fmt: skip
+    assert [x["kind"] for x in d["flags"]] == ["decline", "adherence"]
+
+    # paginated by name, like the patient list
+    p2 = client.get("/api/v1/patients/summary", headers=clinic.clinician,
+                    params={"limit": 2, "offset": 2}).json()  # fmt: skip
+    assert [p["display_name"] for p in p2["items"]] == ["Nina Never"] and p2["total"] == 3
+    assert db.scalar(select(AuditEvent).where(AuditEvent.action == "patient.caseload")) is not None
+    theirs = client.get("/api/v1/patients/summary", headers=other_clinic.clinician).json()
+    assert [p["display_name"] for p in theirs["items"]] == ["Other Clinic"]
+
+
+def test_patient_list_reports_the_last_analysed_session(client, db, clinic):
+    pid = clinic.patient()
+    _seed_sessions(db, pid, [0.7, 0.9, None])
+    item = client.get("/api/v1/patients", headers=clinic.clinician).json()["items"][0]
+    assert item["n_sessions"] == 3 and item["last_walking_speed_m_s"] is None
+
+
+def test_notes_are_written_by_clinicians_listed_newest_first_and_audited(
+    client, db, clinic, other_clinic
+):
+    pid = clinic.patient()
+    url = f"/api/v1/patients/{pid}/notes"
+    for text in ("Started home programme", "Reports knee pain"):
+        r = client.post(url, headers=clinic.clinician, json={"text": text})
+        assert r.status_code == 201, r.text
+        assert r.json()["author_name"] == "Doc"
+    notes = client.get(url, headers=clinic.clinician).json()
+    assert [n["text"] for n in notes] == ["Reports knee pain", "Started home programme"]
+    assert notes[0]["created_at"] >= notes[1]["created_at"]
+    actions = db.scalars(select(AuditEvent.action).where(AuditEvent.patient_id == uuid.UUID(pid)))
+    assert {"note.create", "note.list"} <= set(actions)
+    assert client.post(url, headers=clinic.clinician, json={"text": ""}).status_code == 422
+    # another clinic's patient is unknown, for reading and for writing
+    assert client.get(url, headers=other_clinic.clinician).status_code == 404
+    assert client.post(url, headers=other_clinic.clinician,
+                       json={"text": "x"}).status_code == 404  # fmt: skip
+    key = client.post(
+        "/api/v1/api-keys",
+        headers=clinic.admin,
+        json={"name": "ehr", "scopes": ["patients:read", "patients:write"]},
+    )
+    api = {"X-API-Key": key.json()["key"]}
+    assert client.get(url, headers=api).status_code == 200
+    assert client.post(url, headers=api, json={"text": "x"}).status_code == 403
+
+
+def test_frames_of_an_analysed_recording_as_png_and_projected_markers(
+    live_client, live_clinic, live_ctx, other_clinic_live, tmp_path
+):
+    pid = live_clinic.patient()
+    token = live_clinic.pair(pid)
+    path = write_recording(tmp_path / "s.tgr", n_frames=25, seed=3)
+    done = upload(live_client, token, path)
+    assert run_job(live_ctx, done["job_id"]) == "succeeded"
+    h = live_clinic.clinician
+    aid = live_client.get(f"/api/v1/patients/{pid}/analyses", headers=h).json()[0]["id"]
+
+    r = live_client.get(f"/api/v1/analyses/{aid}/frames/4", headers=h)
+    assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    img = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_UNCHANGED)
+    from telegait.recording import open_recording
+
+    with open_recording(path) as rec:
+        ir = rec.read_frame(4).ir
+        t_us = int(rec.timestamps_us[4])
+    assert img.dtype == np.uint8 and img.shape == ir.shape
+    expected = np.clip(255 * np.log1p(ir.astype(float)) / np.log1p(65535.0), 0, 255)
+    assert np.array_equal(img, expected.astype(np.uint8))
+
+    m = live_client.get(f"/api/v1/analyses/{aid}/frames/4/markers", headers=h)
+    assert m.status_code == 200, m.text
+    body = m.json()
+    assert body["timestamp_us"] == t_us and (body["width"], body["height"]) == ir.shape[::-1]
+    tr = live_client.get(f"/api/v1/analyses/{aid}/trajectories", headers=h).json()
+    assert [x["name"] for x in body["markers"]] == tr["marker_names"]
+    k = int(np.argmin(np.abs(np.array(tr["t_s"]) - t_us * 1e-6)))
+    if abs(tr["t_s"][k] - t_us * 1e-6) < 1e-3:
+        from telegait.mocap.camera import project_points
+        from telegait.recording.header import CameraParams
+
+        cam = CameraParams(width=ir.shape[1], height=ir.shape[0], fx=30.0, fy=30.5, cx=15.2,
+                           cy=11.7).to_model()  # fmt: skip
+        for xyz, marker in zip(tr["xyz_mm"][k], body["markers"], strict=True):
+            if xyz[0] is None or xyz[2] <= 0:  # missing, or (stub walker) behind the camera
+                assert marker["uv_px"] is None
+            else:
+                assert marker["uv_px"] == pytest.approx(project_points(cam, xyz).tolist(),
+                                                        abs=0.01)  # fmt: skip
+        assert body["labelled"] == any(x["uv_px"] for x in body["markers"])
+
+    assert live_client.get(f"/api/v1/analyses/{aid}/frames/25", headers=h).status_code == 404
+    assert live_client.get(f"/api/v1/analyses/{aid}/frames/0",
+                           headers=other_clinic_live.clinician).status_code == 404  # fmt: skip
+    assert live_client.get(f"/api/v1/analyses/{aid}/frames/0/markers",
+                           headers=other_clinic_live.clinician).status_code == 404  # fmt: skip
+    with session_scope(live_ctx.sessionmaker) as s:
+        actions = set(s.scalars(select(AuditEvent.action)))
+    assert {"analysis.frame", "analysis.frame_markers"} <= actions
+    assert io.BytesIO(r.content).read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_frames_markers_are_its_trajectory_sample_projected_with_the_recording_camera(tmp_path):
+    from telegait.gait.trajectories import MarkerTrajectories
+    from telegait.mocap.camera import project_points
+    from telegait.recording import open_recording
+    from telegait.server.analyses.frames import markers_of_frame
+
+    with open_recording(write_recording(tmp_path / "s.tgr", n_frames=6)) as rec:
+        header, frames = rec.header, [rec.read_frame(i) for i in range(6)]
+    xyz = np.array([[[10.0 * i, -5.0, 2000.0], [np.nan, np.nan, np.nan]] for i in range(3)])
+    t_s = np.array([f.timestamp_us * 1e-6 for f in frames[3:]])  # the walk: frames 3..5
+    tr = MarkerTrajectories(t_s, ("R_HEEL", "R_TOE"), xyz, np.array([0, -1.0, 0]), 900.0)
+    m = markers_of_frame(header, frames[4], tr)
+    assert m.names == ("R_HEEL", "R_TOE") and m.uv_px[1] is None
+    expected = project_points(header.camera_model(), xyz[1, 0])
+    assert m.uv_px[0] == pytest.approx(expected.tolist(), abs=0.01)
+    assert markers_of_frame(header, frames[1], tr).uv_px == [None, None]  # static trial
+    timestamps_us = np.array([f.timestamp_us for f in frames])
+    assert markers_of_frame(header, frames[1], tr, timestamps_us).first_frame == 3
