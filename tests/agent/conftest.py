@@ -37,6 +37,7 @@ class LiveService:
     port: int = field(default_factory=free_port)
     proc: object = None
     headers: dict = field(default_factory=dict)
+    workers: int = 0
 
     @property
     def url(self) -> str:
@@ -48,7 +49,8 @@ class LiveService:
 
     def start(self) -> None:
         env = server_env(self.tmp, device_rate_per_s="1000", device_burst="1000")
-        self.proc = start(["serve", "--port", str(self.port), "--workers", "0"], env, self.log)
+        args = ["serve", "--port", str(self.port), "--workers", str(self.workers)]
+        self.proc = start(args, env, self.log)
         wait_healthy(self.url, self.proc, self.log)
 
     def bootstrap(self) -> None:
@@ -111,6 +113,18 @@ class LiveService:
 @pytest.fixture(scope="module")
 def service(tmp_path_factory) -> Iterator[LiveService]:
     svc = LiveService(tmp_path_factory.mktemp("service"))
+    svc.start()
+    try:
+        svc.bootstrap()
+        yield svc
+    finally:
+        svc.stop()
+
+
+@pytest.fixture(scope="module")
+def analysing_service(tmp_path_factory) -> Iterator[LiveService]:
+    """The service with one worker process, which analyses what the agent uploads."""
+    svc = LiveService(tmp_path_factory.mktemp("service"), workers=1)
     svc.start()
     try:
         svc.bootstrap()

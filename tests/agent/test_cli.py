@@ -51,6 +51,27 @@ def test_progress_counts_sessions_sent_against_the_prescription(service, paired_
     assert f"sent 1 of the {data['sessions_per_week']} sessions" in out
 
 
+def test_progress_shows_the_patients_own_analysed_results(analysing_service, agent, tmp_path):
+    import time
+
+    from tests.agent.conftest import pair_agent, spool_copy, write_noise_recording
+
+    paired_agent = pair_agent(agent, analysing_service)
+    spool_copy(paired_agent, write_noise_recording(tmp_path / "a.tgr"))
+    assert paired_agent.run("sync")[0] == ExitStatus.OK
+    deadline = time.monotonic() + 90
+    while True:
+        status, data = paired_agent.json("progress")
+        assert status == ExitStatus.OK, data
+        if data["results"] or time.monotonic() > deadline:
+            break
+        time.sleep(1.0)
+    assert len(data["results"]) == 1, "the worker did not analyse the uploaded session"
+    assert data["results"][0]["status"] in ("ok", "insufficient", "failed")
+    status, out, _err = paired_agent.run("progress")
+    assert "not available from the clinic yet" not in out
+
+
 def test_the_agent_loads_without_any_server_module():
     import subprocess
     import sys
