@@ -705,27 +705,6 @@ class LabellingParams(_Frozen):
         "subject model",
         source="not in the paper: a third of a second at 30 fps",
     )
-    segment_tolerance_mm: float = _param(
-        30.0,
-        symbol="-",
-        unit="mm",
-        algorithm="5",
-        gt=0,
-        meaning="A labelled pair whose distance differs from the model's segment length by more "
-        "than this (and by more than segment_tolerance_frac) is inconsistent",
-        source="not in the paper: the distances W3*-W9* of Fig. 5 compared with a margin; "
-        "skin motion and Alg. 3 depth noise are about 10-20 mm",
-    )
-    segment_tolerance_frac: float = _param(
-        0.12,
-        symbol="-",
-        unit="fraction",
-        algorithm="5",
-        gt=0,
-        lt=1,
-        meaning="Relative part of the segment-length tolerance",
-        source="not in the paper: heuristic",
-    )
     model_tolerance_mm: float = _param(
         35.0,
         symbol="-",
@@ -735,54 +714,6 @@ class LabellingParams(_Frozen):
         meaning="A session whose static-trial heights or segment lengths differ from the stored "
         "subject model by more than this is flagged as not fitting (misplaced markers)",
         source="not in the paper: about a marker diameter plus placement repeatability",
-    )
-    gate_sigma: float = _param(
-        4.0,
-        symbol="-",
-        unit="SD",
-        algorithm="5",
-        gt=0,
-        meaning="A detection further than this many standard deviations from a label's Kalman "
-        "prediction and model prior is not assigned to it",
-        source="not in the paper: chi-square gate, heuristic",
-    )
-    acceleration_sd_mm_s2: float = _param(
-        20000.0,
-        symbol="q",
-        unit="mm/s^2",
-        algorithm="5",
-        gt=0,
-        meaning="White-noise acceleration of each marker's constant-velocity Kalman filter",
-        source="not in the paper (Kalman prediction of step 1, [34]): swing-foot accelerations "
-        "reach 20-60 m/s^2",
-    )
-    measurement_sd_mm: float = _param(
-        12.0,
-        symbol="R",
-        unit="mm",
-        algorithm="5",
-        gt=0,
-        meaning="Standard deviation of a detected marker centre (Alg. 3) in the Kalman filter",
-        source="not in the paper: Alg. 3 depth noise at 3 m",
-    )
-    image_sd_mm: float = _param(
-        4.0,
-        symbol="R",
-        unit="mm",
-        algorithm="5",
-        gt=0,
-        meaning="Standard deviation of a detection's image position (its viewing ray, on the "
-        "vertical plane through the walking line) in the labels' Kalman filters",
-        source="not in the paper: a sub-pixel centroid (0.3-0.5 px, about 8 mm/px at 3 m)",
-    )
-    max_predict_frames: int = _param(
-        6,
-        symbol="-",
-        unit="frames",
-        algorithm="5",
-        ge=0,
-        meaning="A label hidden for longer is re-acquired from the model alone (no prediction)",
-        source="not in the paper: 0.2 s, the longest gap the gait analysis fills",
     )
     plane_tolerance_mm: float = _param(
         60.0,

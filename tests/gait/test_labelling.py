@@ -3,30 +3,11 @@
 import numpy as np
 import pytest
 
-from telegait.gait import labelling_kalman as kf
 from telegait.gait.labelling_eval import score_labels, truth_detections
 from telegait.gait.labelling_offline import label_walk
 from telegait.gait.model import MARKER_NAMES, Ground, build_subject_model, label_static_frame
 from telegait.gait.tracklets import link_tracklets
 from telegait.simulate import GaitConfig, SessionConfig, simulate_session
-
-
-def test_kalman_steps_match_the_matrix_form():
-    rng = np.random.default_rng(0)
-    pos, vel = rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
-    cov = kf.initial_covariance(2, 10.0, 100.0)
-    p1, v1, c1 = kf.predict(pos, vel, cov, 0.033, 2000.0)
-    f = np.array([[1, 0.033], [0, 1]])
-    q = 2000.0**2 * np.array([[0.033**4 / 4, 0.033**3 / 2], [0.033**3 / 2, 0.033**2]])
-    np.testing.assert_allclose(c1[0], f @ cov[0] @ f.T + q)
-    np.testing.assert_allclose(p1, pos + 0.033 * vel)
-    z = rng.normal(size=(2, 3))
-    p2, v2, c2 = kf.update(p1, v1, c1, z, 5.0)
-    h = np.array([[1.0, 0.0]])
-    k = c1[1] @ h.T / (h @ c1[1] @ h.T + 25.0)
-    np.testing.assert_allclose(p2[1], p1[1] + k[0, 0] * (z[1] - p1[1]))
-    np.testing.assert_allclose(v2[1], v1[1] + k[1, 0] * (z[1] - p1[1]))
-    np.testing.assert_allclose(c2[1], (np.eye(2) - k @ h) @ c1[1])
 
 
 def test_tracklets_follow_moving_markers_and_cut_where_two_meet():
