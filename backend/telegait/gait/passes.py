@@ -20,6 +20,7 @@ from telegait.gait.gaps import find_gaps
 from telegait.gait.trajectories import MarkerTrajectories, horizontal
 
 _SMOOTH_S = 0.5
+_FACING_SPEED_MM_S = 300.0
 _HEADING_REF_S = 0.3
 
 
@@ -48,36 +49,84 @@ class Walkway:
 
 
 def _offset_filled(
-    t_s: NDArray[np.float64], x: NDArray[np.float64], ref: NDArray[np.float64]
+    t_s: NDArray[np.float64],
+    x: NDArray[np.float64],
+    ref: NDArray[np.float64],
+    facing: NDArray[np.float64],
+    floor_normal: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """x (F, 3) where measured, else ``ref`` plus the offset x - ref interpolated in time."""
+    """x (F, 3) where measured, else ``ref`` plus the offset x - ref interpolated in time.
+
+    A left-right offset (hip to hip) turns round with the subject: its horizontal part is
+    interpolated as seen facing +1 (multiplied by ``facing``, (F,) of +1 / -1) and turned back,
+    so a pass never borrows the mirrored offset of the pass before it.
+    """
     both = np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(ref), axis=1)
     out = x.copy()
     need = ~np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(ref), axis=1)
     if np.count_nonzero(both) == 0 or not need.any():
         return out
     d = x[both] - ref[both]
+    up = (d @ floor_normal)[:, None] * floor_normal
+    d = (d - up) * facing[both, None] + up
     off = np.stack([np.interp(t_s[need], t_s[both], d[:, k]) for k in range(3)], axis=1)
-    out[need] = ref[need] + off
+    up = (off @ floor_normal)[:, None] * floor_normal
+    out[need] = ref[need] + (off - up) * facing[need, None] + up
     return out
+
+
+def _facing(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
+    """+1 / -1 per sample (F,): the sense of the body's motion along its main horizontal axis.
+
+    From the smoothed mean of all seen markers; samples slower than ``_FACING_SPEED_MM_S``
+    (standing, turning) take the sense of the nearest faster sample (all +1 if none).
+    """
+    t, n = trajectories.t_s, trajectories.floor_normal
+    seen = np.isfinite(trajectories.xyz_mm).all(axis=2)
+    with np.errstate(invalid="ignore"):
+        body = np.nansum(np.where(seen[..., None], trajectories.xyz_mm, 0.0), axis=1)
+        body = body / seen.sum(axis=1)[:, None]
+    p = horizontal(_smooth(t, body), n)
+    facing = np.ones(t.size)
+    ok = np.all(np.isfinite(p), axis=1)
+    if np.count_nonzero(ok) < 3:
+        return facing
+    centred = p[ok] - p[ok].mean(axis=0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    along = np.full(t.size, np.nan)
+    along[ok] = p[ok] @ axis
+    v = np.gradient(along, t)
+    moving = np.isfinite(v) & (np.abs(v) > _FACING_SPEED_MM_S)
+    if not moving.any():
+        return facing
+    idx = np.flatnonzero(moving)
+    nearest = idx[np.clip(np.searchsorted(idx, np.arange(t.size)), 0, idx.size - 1)]
+    before = idx[np.clip(np.searchsorted(idx, np.arange(t.size)) - 1, 0, idx.size - 1)]
+    k = np.arange(t.size)
+    pick = np.where(np.abs(k - before) < np.abs(nearest - k), before, nearest)
+    return np.sign(v[pick])
 
 
 def pelvis_mm(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
     """Pelvis reference point (F, 3): mean of R_HIP and L_HIP, else of all markers, mm.
 
     A hip marker hidden while the other is seen (the far hip of a side view) is replaced by the
-    seen one plus their offset interpolated in time from the samples where both are seen, so the
-    point does not jump by half the pelvis width when a marker disappears; where neither hip is
-    seen, the shoulders stand in the same way.
+    seen one plus their offset interpolated in time from the samples where both are seen (turned
+    round with the subject, see :func:`_offset_filled`), so the point does not jump by half the
+    pelvis width when a marker disappears; where neither hip is seen, the shoulders stand in the
+    same way.
     """
-    t = trajectories.t_s
+    t, n = trajectories.t_s, trajectories.floor_normal
     if trajectories.has("R_HIP") and trajectories.has("L_HIP"):
+        facing = _facing(trajectories)
         r, left = trajectories.marker("R_HIP"), trajectories.marker("L_HIP")
-        mid = 0.5 * (_offset_filled(t, r, left) + _offset_filled(t, left, r))
+        mid = 0.5 * (_offset_filled(t, r, left, facing, n) + _offset_filled(t, left, r, facing, n))
         if trajectories.has("R_SHO") and trajectories.has("L_SHO"):
             rs, ls = trajectories.marker("R_SHO"), trajectories.marker("L_SHO")
-            sho = 0.5 * (_offset_filled(t, rs, ls) + _offset_filled(t, ls, rs))
-            mid = _offset_filled(t, mid, sho)
+            sho = 0.5 * (
+                _offset_filled(t, rs, ls, facing, n) + _offset_filled(t, ls, rs, facing, n)
+            )
+            mid = _offset_filled(t, mid, sho, facing, n)
         return mid
     names = [n for n in ("R_HIP", "L_HIP") if trajectories.has(n)]
     cols = [trajectories.index(n) for n in names] or list(range(len(trajectories.marker_names)))
