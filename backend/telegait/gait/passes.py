@@ -127,6 +127,11 @@ def pelvis_mm(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
                 _offset_filled(t, rs, ls, facing, n) + _offset_filled(t, ls, rs, facing, n)
             )
             mid = _offset_filled(t, mid, sho, facing, n)
+        # Where no offset could be learnt (the far hip never seen with the near one), the one
+        # seen hip stands in: half a pelvis width sideways, which the pass checks tolerate.
+        alone = ~np.all(np.isfinite(mid), axis=1)
+        with np.errstate(invalid="ignore"):
+            mid[alone] = np.nanmean(np.stack([r[alone], left[alone]]), axis=0)
         return mid
     names = [n for n in ("R_HIP", "L_HIP") if trajectories.has(n)]
     cols = [trajectories.index(n) for n in names] or list(range(len(trajectories.marker_names)))
