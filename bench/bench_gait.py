@@ -266,6 +266,30 @@ def labelling(result, truth, scene) -> dict:
     return out
 
 
+def position_errors(result, truth, scene) -> dict[str, list[float]]:
+    """3D error (mm) of every labelled marker position in the in-pass frames, by marker and
+    near / far side of the pass: the labelled trajectories (before gap filling) against the
+    true sphere centres. A wrong label counts with its wrong position."""
+    out: dict[str, list[float]] = {}
+    if result.trajectories is None or result.labels is None:
+        return out
+    ground, _ = scene_ground(scene)
+    t_idx = {n: i for i, n in enumerate(truth.marker_names)}
+    order = np.array([t_idx[n] for n in result.trajectories.marker_names])
+    xyz = result.trajectories.xyz_mm
+    for i, det in enumerate(result.walk_markers):
+        d = int(result.labels.direction[i])
+        if not d or not in_passes(det.timestamp_us * 1e-6, truth.passes):
+            continue
+        near = near_side(ground, 0.0 if d > 0 else np.pi)
+        err = np.linalg.norm(xyz[i] - np.asarray(truth.marker_xyz_mm[det.index])[order], axis=1)
+        for name, e in zip(result.trajectories.marker_names, err, strict=True):
+            if np.isfinite(e):
+                side = "near" if name[0] == near else "far"
+                out.setdefault(f"{side} {name[2:]}", []).append(float(e))
+    return out
+
+
 def run_walk(path: Path, scene) -> dict:
     truth = load_truth(path)
     params = PipelineParams()
@@ -291,6 +315,7 @@ def run_walk(path: Path, scene) -> dict:
     res["n_acc"] = {s: sum(st.accepted and st.side == s for st in rep.strides) for s in "RL"}
     res["rmse"] = angle_rmse(result, truth, params)
     res["labelling"] = labelling(result, truth, scene)
+    res["position_mm"] = position_errors(result, truth, scene)
     return res
 
 
@@ -402,6 +427,41 @@ def machine() -> str:
 def _events(rs: list[dict], key: str) -> tuple[float, float]:
     e = np.abs(np.concatenate([r[key] for r in rs])) if rs else np.array([])
     return (float(np.median(e)), 100.0 * float(np.mean(e <= 33.0))) if e.size else (np.nan, np.nan)
+
+
+def position_table(every: list[dict]) -> list[str]:
+    """The labelled markers' 3D error by marker and side, pooled over the walks."""
+    pooled: dict[str, list[float]] = {}
+    for r in every:
+        for k, v in r["position_mm"].items():
+            pooled.setdefault(k, []).extend(v)
+    groups = {
+        "all": [e for v in pooled.values() for e in v],
+        "near side": [e for k, v in pooled.items() if k.startswith("near") for e in v],
+        "far side": [e for k, v in pooled.items() if k.startswith("far") for e in v],
+        **{k: pooled[k] for k in sorted(pooled, key=lambda k: (k.split()[1], k))},
+    }
+    lines = [
+        "",
+        "## 3D position of the labelled markers (issue #3's accuracy on the product path)",
+        "",
+        "The labelled trajectories (Alg. 5 with each marker's cluster mode, on its sagittal "
+        "plane where the located depth is off it; before gap filling) against the true sphere "
+        "centres, walking frames inside the truth passes; a wrong label counts with its wrong "
+        "position. `bench_mocap.py` measures the motion-capture core alone (no labels).",
+        "",
+        "| markers | n | median mm | p95 mm | > 15 mm | > 50 mm |",
+        "|---|---|---|---|---|---|",
+    ]
+    for k, v in groups.items():
+        e = np.asarray(v)
+        if not e.size:
+            continue
+        lines.append(
+            f"| {k} | {e.size} | {np.median(e):.1f} | {np.percentile(e, 95):.1f} | "
+            f"{100 * np.mean(e > 15):.1f} % | {100 * np.mean(e > 50):.1f} % |"
+        )
+    return lines
 
 
 def report(walks, results, scene, cal_truth, spd, load_before, load_after, command) -> str:
@@ -518,6 +578,7 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
     ]
     for (marker, cause), v in sorted(causes.items(), key=lambda x: -x[1])[:15]:
         lines.append(f"| {marker} | {cause} | {v} |")
+    lines += position_table(every)
     rmse = {j: np.array([r["rmse"][j] for r in every], float) for j in ("hip", "knee", "ankle")}
     # A walk without angles (no used pass) fails the goal: NaN is kept as the worst.
     worst = {j: float(np.max(v)) if v.size else np.nan for j, v in rmse.items()}

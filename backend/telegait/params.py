@@ -924,20 +924,22 @@ class LabellingParams(_Frozen):
         source="not in the paper: about a marker diameter plus placement repeatability",
     )
     plane_tolerance_mm: float = _param(
-        10.0,
+        2.0,
         symbol="-",
         unit="mm",
         algorithm="5",
         gt=0,
         meaning="A labelled marker whose located depth is further than this from its sagittal "
-        "plane (body mid-plane +- model lateral offset) is put where its viewing ray meets "
-        "that plane",
+        "plane (body mid-plane +- the label's lateral offset) is put where its viewing ray "
+        "meets that plane",
         source="not in the paper: the located depth of a marker (Alg. 3 on the skin beside "
-        "its hole) scatters by more than its plane does (the mid-plane is a 1 s median of "
-        "the near SHO/HIP/KNEE); far-side markers seen past the body get the nearer surface's "
-        "depth (150-300 mm off). 16 rendered bench walks (bench_gait.py), tolerance 60 / 20 / "
-        "10 mm (2 mm on 15 of them): stance error 5.24 / 2.27 / 1.76 % (2.38), swing 8.37 / "
-        "3.32 / 2.79 %, heel strikes within 33 ms 74 / 97 / 98 %, toe offs 73 / 93 / 97 %",
+        "its hole) scatters by more than its plane does, and far-side markers seen past the "
+        "body get the nearer surface's depth (150-300 mm off). 16 rendered bench walks "
+        "(bench_gait.py), planes as a 1 s running median: tolerance 60 / 20 / 10 mm stance "
+        "error 5.24 / 2.27 / 1.76 %, swing 8.37 / 3.32 / 2.79 %. Planes as a line per pass "
+        "re-centred on the walk (2026-12-13): 10 / 1 mm stance 3.24 / 3.31 % on the 8 "
+        "hemiparetic walks, 1.47 / 0.83 % on the 8 normal ones (5 / 2 mm: 1.08 / 0.88); "
+        "with per-side lateral offsets at 2 mm, 2.44 and 0.90 %",
     )
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.ndimage import median_filter
 
 from telegait.gait.labelling_eval import score_labels, truth_detections
 from telegait.gait.labelling_offline import label_walk
@@ -206,3 +207,67 @@ def test_a_lost_near_shoulder_is_not_a_turn():
     assert not _rotated(10.0, 2.0)  # sway
     assert not _rotated(470.0, 0.3)  # the near shoulder lost
     assert _rotated(470.0, 0.9)  # ... for longer than a closing step
+
+
+def test_mid_plane_is_a_line_per_pass_that_the_turns_do_not_pull():
+    # Two passes, 150 frames each, a 20-frame turn between. The trunk's mid-plane depth is a
+    # straight line per pass (a 30 mm drift over 3 m) with a 1.1 s sway of 10 mm; its
+    # per-frame estimates are noisy (5 mm) and, for the first half second of each pass (the
+    # trunk still rotating out of the turn), 80 mm in front. A 1 s running median kept the
+    # 80 mm for those frames (85 mm plane errors on rendered walks); the fitted line does not.
+    from telegait.gait.labelling_offline import _mid_plane
+
+    rng = np.random.default_rng(0)
+    t = np.arange(320) / 30.0
+    direction = np.r_[np.ones(150), np.zeros(20), -np.ones(150)].astype(np.int64)
+    along = np.r_[np.linspace(0, 3000, 150), np.full(20, 3000.0), np.linspace(3000, 0, 150)]
+    line = np.where(np.arange(320) < 160, 3000 + 0.01 * along, 3040 - 0.01 * along)
+    sway = 10.0 * np.sin(2 * np.pi * t / 1.1)
+    raw = line + sway + rng.normal(0, 5.0, 320)
+    raw[:15] -= 80.0
+    raw[170:185] -= 80.0
+    raw[direction == 0] = np.nan
+    fit, fit_sway = _mid_plane(raw, along, direction, 9, 3000.0)
+    walking = direction != 0
+    assert np.max(np.abs(fit - line)[walking]) < 10.0  # Theil-Sen's slope: a few mm
+    running = median_filter(np.interp(t, t[walking], raw[walking]), 31, mode="nearest")
+    assert np.max(np.abs(running - line)[walking]) > 50.0
+    # Where the estimates are good, the sway is followed (it alone is up to 10 mm).
+    good = walking.copy()
+    good[:15] = good[170:185] = False
+    assert np.percentile(np.abs(fit + fit_sway - line - sway)[good], 95) < 6.0
+    assert np.percentile(np.abs(fit - line - sway)[good], 95) > 8.0
+
+
+def test_sagittal_planes_are_re_measured_when_the_static_trial_misjudged_the_midline():
+    # The static trial measures the lateral offsets from the heels' midpoint: a far heel read
+    # 80 mm deep there puts the model's midline 40 mm off, and every far-side plane 80-90 mm
+    # (rendered bench walk). Walking, the far foot's markers seen on their own skin give the
+    # midline back: each label's plane within 15 mm of the true marker depth, far side too.
+    sim = simulate_session(SessionConfig(seed=1, n_passes=3, static_s=1.5))
+    tr = sim.truth
+    ground = Ground(
+        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    )
+    det = truth_detections(tr, ground, np.random.default_rng(2))
+    n_static = sim.header.phases[0].end_frame + 1
+    model = build_subject_model(det.xyz_mm[:n_static], ground)
+    biased = {b: v + 40.0 for b, v in model.lateral_offset_mm.items()}
+    model = model.model_copy(update={"lateral_offset_mm": biased})
+    start = label_static_frame(det.xyz_mm[n_static - 1], ground)
+    walk = label_walk(
+        det.xyz_mm[n_static:],
+        det.t_s[n_static:],
+        model,
+        ground,
+        first_direction=1 if np.cos(start.facing) > 0 else -1,
+    )
+    plane = walk.plane_depth_mm(ground)
+    order = [list(tr.marker_names).index(n) for n in MARKER_NAMES]
+    true_d = np.asarray(tr.marker_xyz_mm)[n_static:, order] @ ground.depth_direction
+    t = det.t_s[n_static:]
+    in_pass = np.zeros(len(t), bool)
+    for a, b, _ in tr.passes:
+        in_pass |= (t >= a + 0.5) & (t <= b - 0.5)
+    median_err = np.median(np.abs(plane - true_d)[in_pass & (walk.direction != 0)], axis=0)
+    assert np.all(median_err < 15.0), dict(zip(MARKER_NAMES, median_err, strict=True))

@@ -34,6 +34,7 @@ from itertools import combinations, pairwise, permutations, product
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import median_filter, uniform_filter1d
+from scipy.stats import theilslopes
 
 from telegait.gait.model import MARKER_NAMES, Ground, SubjectModel, near_side
 from telegait.gait.tracklets import link_tracklets
@@ -75,6 +76,7 @@ _FOOT_RISE_MM = 300.0  # above the standing height, swing
 _ANKLE_SINK_MM = 25.0  # below its standing height
 _MOVING_FRAC = 0.3
 _MIN_RUN_S = 1.0
+_SWAY_S = 0.3  # the body's sway followed by the mid-plane (a running median's window)
 _ROTATION_MM = 20.0
 _LOST_MM = 150.0
 _CLOSING_S = 0.6
@@ -94,10 +96,13 @@ class WalkLabels:
     tracklet : list of ndarray
         Tracklet id of every detection.
     mid_depth_mm : ndarray of shape (F,)
-        Depth (``Ground.coordinates``' ``d``) of the body's mid-plane per frame: a label's
-        sagittal plane is this minus (near side) or plus (far side) its lateral offset.
-    lateral_offset_mm : dict base -> mm
-        The lateral offsets used: the model's, with SHO, HIP and KNEE re-measured on the walk.
+        Depth (``Ground.coordinates``' ``d``) of the body's mid-plane per frame, swaying with
+        the trunk.
+    lateral_offset_mm : dict label -> mm
+        Each label's lateral offset from the mid-plane (``"R_HEEL"``: the right heel's),
+        re-measured on the walk (:func:`_recentre`): a paretic foot may land wider.
+    trunk_sway_mm : ndarray of shape (F,)
+        The trunk's departure from the pass's straight line, included in ``mid_depth_mm``.
     """
 
     index: NDArray[np.int64]
@@ -105,16 +110,25 @@ class WalkLabels:
     tracklet: list[NDArray[np.int64]]
     mid_depth_mm: NDArray[np.float64]
     lateral_offset_mm: dict[str, float]
+    trunk_sway_mm: NDArray[np.float64]
 
     def plane_depth_mm(self, ground: Ground) -> NDArray[np.float64]:
-        """Depth of each label's sagittal plane per frame, (F, 12) (NaN in turns)."""
+        """Depth of each label's sagittal plane per frame, (F, 12) (NaN in turns).
+
+        The mid-plane minus (near side) or plus (far side) the label's lateral offset; SHO,
+        HIP and KNEE sway with the trunk, the feet keep to the pass's line (the stance foot
+        stays put while the trunk sways over it: bench_gait.py, labelled 3D error).
+        """
         out = np.full((len(self.direction), _N), np.nan)
-        lat = np.array([self.lateral_offset_mm[n[2:]] for n in MARKER_NAMES])
+        lat = np.array([self.lateral_offset_mm[n] for n in MARKER_NAMES])
         side = np.array([n[0] for n in MARKER_NAMES])
+        trunk = np.array([n[2:] in _UPPER for n in MARKER_NAMES])
+        line = self.mid_depth_mm - self.trunk_sway_mm
         for sign in (1, -1):
             rows = self.direction == sign
             near = near_side(ground, 0.0 if sign > 0 else np.pi)
-            out[rows] = self.mid_depth_mm[rows, None] + np.where(side == near, -lat, lat)
+            base = np.where(trunk, self.mid_depth_mm[rows, None], line[rows, None])
+            out[rows] = base + np.where(side == near, -lat, lat)
         return out
 
 
@@ -135,6 +149,60 @@ def _facing_runs(direction: NDArray[np.int64]) -> list[tuple[int, int]]:
     cut = np.flatnonzero(d[1:] != d[:-1]) + 1
     edges = np.concatenate([[0], cut, [len(d)]])
     return [(int(a), int(b)) for a, b in pairwise(edges) if d[a] != 0]
+
+
+def _mid_plane(
+    mid_raw: NDArray[np.float64],
+    along_mm: NDArray[np.float64],
+    direction: NDArray[np.int64],
+    sway_frames: int,
+    default_mm: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The body's mid-plane depth per frame: a straight line per pass, and the trunk's sway.
+
+    A pass is walked along a straight line, so each facing run's per-frame estimates
+    ``mid_raw`` are fitted by a robust (Theil-Sen) line in ``along_mm``: the frames where the
+    trunk is still rotating out of the turn (near markers in front of their plane, up to
+    ~80 mm, for the first half second) do not pull it, as they pulled a 1 s running median.
+    The trunk's side-to-side sway over the stance foot (~10 mm) is the running median of the
+    residuals over ``sway_frames``, residuals beyond 3 robust SDs left out. Runs with fewer
+    than 3 estimates take their median; turns are interpolated.
+
+    Parameters
+    ----------
+    mid_raw : ndarray of shape (F,)
+        Per-frame mid-plane depth estimates (NaN = none, e.g. in turns).
+    along_mm : ndarray of shape (F,)
+        Trunk position along the walking line.
+    direction : ndarray of shape (F,), int
+        Facing per frame (+1 / -1; 0 in turns).
+    sway_frames : int
+        Window of the residuals' running median (odd).
+    default_mm : float
+        Depth used where no run has an estimate.
+
+    Returns
+    -------
+    line_mm, sway_mm : ndarray of shape (F,)
+        The pass's line, and the trunk's departure from it (0 where unknown).
+    """
+    line = np.full(len(mid_raw), np.nan)
+    for s0, s1 in _facing_runs(direction):
+        raw, a = mid_raw[s0:s1], along_mm[s0:s1]
+        ok = np.isfinite(raw)
+        if ok.sum() >= 3 and np.ptp(a[ok]) > 0:
+            slope, intercept, _, _ = theilslopes(raw[ok], a[ok])
+            line[s0:s1] = intercept + slope * a
+        elif ok.any():
+            line[s0:s1] = np.median(raw[ok])
+    line = _fill(line, default_mm)
+    resid = mid_raw - line
+    if not np.isfinite(resid).any():
+        return line, np.zeros_like(line)
+    robust_sd = 1.4826 * float(np.nanmedian(np.abs(resid)))
+    with np.errstate(invalid="ignore"):
+        resid[np.abs(resid) > 3.0 * robust_sd] = np.nan
+    return line, median_filter(_fill(resid, 0.0), sway_frames, mode="nearest")
 
 
 def _fill(x: NDArray[np.float64], default: float) -> NDArray[np.float64]:
@@ -240,12 +308,14 @@ def label_walk(
     v = np.gradient(a_s, t_s) if n_f > 1 else np.zeros(n_f)
     direction, core = _directions(v, near_sho, t_s, first_direction)
     mid_raw[direction == 0] = np.nan  # turning: the near shoulder is not on its plane
-    mid_d = _fill(median_filter(_fill(mid_raw, d_ref), 31, mode="nearest"), d_ref)
+    rate_hz = (n_f - 1) / (t_s[-1] - t_s[0]) if n_f > 1 and t_s[-1] > t_s[0] else 0.0
+    sway_frames = 2 * round(_SWAY_S * rate_hz / 2) + 1
+    line_d, sway = _mid_plane(mid_raw, a_s, direction, sway_frames, d_ref)
+    mid_d = line_d + sway
     # The static stand is short and its depths can be off (the hanging arm, a shoulder marker
     # read on the background): SHO, HIP and KNEE offsets are re-measured on the walk, as the
     # median depth of each band's nearest detection from the mid-plane (>= 1 s of frames).
     lateral = dict(lateral)
-    rate_hz = (n_f - 1) / (t_s[-1] - t_s[0]) if n_f > 1 and t_s[-1] > t_s[0] else 0.0
     for base, d in near_upper.items():
         rel = (d - mid_d)[(direction != 0) & np.isfinite(d)]
         if len(rel) and len(rel) >= _MIN_RUN_S * rate_hz:
@@ -305,7 +375,79 @@ def label_walk(
                     w = _PRIOR_COST * (c / n) * min(1.0, (n - 1) / 4.0)
                     if w > 0:
                         prior[t] = (name, w)
-    return WalkLabels(index, direction, tracks, mid_d, lateral)
+    mid_d, lateral = _recentre(frames, index, np.where(core, direction, 0), mid_d, lateral, ground,
+                               max(3, round(_MIN_RUN_S * rate_hz)))  # fmt: skip
+    return WalkLabels(index, direction, tracks, mid_d, lateral, sway)
+
+
+def _recentre(
+    frames: list[_Frame],
+    index: NDArray[np.int64],
+    direction: NDArray[np.int64],
+    mid_d: NDArray[np.float64],
+    lateral: dict[str, float],
+    ground: Ground,
+    min_n: int,
+) -> tuple[NDArray[np.float64], dict[str, float]]:
+    """The mid-plane and each label's lateral offset re-measured from the labelled walk.
+
+    The mid-plane comes from the near side's markers and the lateral offsets, which the
+    static trial measured against the heels' midpoint (the far heel's depth read once, or
+    anthropometry): a bias there moves every far-side plane by twice as much (80-90 mm seen
+    on a bench walk). Walking, the far foot is seen between the legs on its own skin; for
+    each foot marker labelled on both sides in ``min_n`` frames or more, the midpoint of the
+    median near and far depths is a measurement of the mid-plane. Their median corrects
+    ``mid_d``. Each label's lateral offset is then the median depth of that marker, labelled
+    on the near side, from the corrected mid-plane (the two sides apart: a hemiparetic walk's
+    paretic foot landed 14 mm wider than the other), else its base's over both sides, else
+    the model's.
+
+    Parameters
+    ----------
+    frames : list of _Frame
+    index : ndarray of shape (F, 12), int
+        Labels (detection index, -1 = none).
+    direction : ndarray of shape (F,), int
+        Facing of the walking frames, 0 elsewhere.
+    mid_d : ndarray of shape (F,)
+    lateral : dict base -> mm
+        The model's offsets.
+    ground : Ground
+    min_n : int
+
+    Returns
+    -------
+    mid_d : ndarray of shape (F,)
+    lateral : dict label -> mm
+    """
+    rel: dict[tuple[str, str], list[float]] = {}
+    for i in np.flatnonzero(direction):
+        near = near_side(ground, 0.0 if direction[i] > 0 else np.pi)
+        for name, j in _IDX.items():
+            k = index[i, j]
+            if k >= 0 and frames[i].valid[k]:
+                key = ("near" if name[0] == near else "far", name)
+                rel.setdefault(key, []).append(float(frames[i].depth[k] - mid_d[i]))
+    by_base: dict[tuple[str, str], list[float]] = {}
+    for (side, name), v in rel.items():
+        by_base.setdefault((side, name[2:]), []).extend(v)
+    med = {key: float(np.median(v)) for key, v in by_base.items() if len(v) >= min_n}
+    centres = [
+        0.5 * (med["near", b] + med["far", b])
+        for b in _FOOT
+        if ("near", b) in med and ("far", b) in med
+    ]
+    shift = float(np.median(centres)) if centres else 0.0
+    out: dict[str, float] = {}
+    for name in MARKER_NAMES:
+        own = rel.get(("near", name), [])
+        if len(own) >= min_n:
+            out[name] = shift - float(np.median(own))
+        elif ("near", name[2:]) in med:
+            out[name] = shift - med["near", name[2:]]
+        else:
+            out[name] = lateral[name[2:]]
+    return mid_d + shift, out
 
 
 def _directions(
