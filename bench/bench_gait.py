@@ -188,6 +188,20 @@ def steady_parts(truth) -> list[tuple[float, float]]:
     return out
 
 
+def steady_strides(truth) -> dict[str, int]:
+    """Per side, the truth's strides between two steady heel strikes of one pass: the most
+    a report can accept once each pass's first and last strides are left out (as the
+    truth's gait initiation and termination steps are)."""
+    out = {}
+    for side in "RL":
+        n = 0
+        for a, b, _ in truth.passes:
+            hs = [t for t, s, _, steady in truth.steps if steady and s == side and a <= t <= b]
+            n += max(len(hs) - 1, 0)
+        out[side] = n
+    return out
+
+
 def calibrate(path: Path):
     with open_recording(path) as rec:
         return calibrate_scene(rec.iter_frames(), rec.header.camera_model(), PipelineParams())
@@ -313,6 +327,7 @@ def run_walk(path: Path, scene) -> dict:
             res["n_true"][key] += len(e) + sum(m.values())
     res["pe"] = table_iv(rep, truth)
     res["n_acc"] = {s: sum(st.accepted and st.side == s for st in rep.strides) for s in "RL"}
+    res["n_steady"] = steady_strides(truth)
     res["rmse"] = angle_rmse(result, truth, params)
     res["labelling"] = labelling(result, truth, scene)
     res["position_mm"] = position_errors(result, truth, scene)
@@ -545,8 +560,8 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
         "",
         "## Per walk",
         "",
-        "| walk | status | strides R / L | HS / TO median ms | labelling: fully correct "
-        "(merged blobs aside) | RMSE hip / knee / ankle deg |",
+        "| walk | status | strides R / L (truth's steady) | HS / TO median ms | labelling: "
+        "fully correct (merged blobs aside) | RMSE hip / knee / ankle deg |",
         "|---|---|---|---|---|---|",
     ]
     for w, r in zip(walks, results, strict=True):
@@ -557,7 +572,8 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
         rm = r["rmse"]
         lines.append(
             f"| {w[0]} s{w[1]} {w[2]} m/s {w[4]} mm {w[5]}p dir {w[6]:+d} | {r['status']} | "
-            f"{r['n_acc']['R']} / {r['n_acc']['L']} | {fmt(hs)} / {fmt(to)} | "
+            f"{r['n_acc']['R']} / {r['n_acc']['L']} ({r['n_steady']['R']} / "
+            f"{r['n_steady']['L']}) | {fmt(hs)} / {fmt(to)} | "
             f"{100 * lab['correct'] / n:.1f} % ({100 * lab['correct_but_merged'] / n:.1f} %) | "
             f"{fmt(rm['hip'])} / {fmt(rm['knee'])} / {fmt(rm['ankle'])} |"
         )
@@ -614,6 +630,7 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
         ]
     pe = {k: np.concatenate([r["pe"][k] for r in every]) for k in PAPER}
     n_min = min(min(r["n_acc"].values()) for r in every)
+    n_short = sum(min(r["n_steady"].values()) < 4 for r in every)
     goals = [
         ("Table IV means <= 1.0 %", ", ".join(f"{k} {fmt(np.mean(v) if v.size else np.nan, 2)}"
                                              for k, v in pe.items()),
@@ -627,7 +644,9 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
          worst["knee"] <= 3 and worst["hip"] <= 4 and worst["ankle"] <= 4),
         ("labelling >= 99.5 % of frames", f"{100 * lab_ok / max(lab_n, 1):.1f} %",
          lab_ok >= 0.995 * lab_n),
-        (">= 4 accepted strides per side on every walk", f"min {n_min}", n_min >= 4),
+        (">= 4 accepted strides per side on every walk",
+         f"min {n_min}; {n_short} of {len(every)} walks have fewer than 4 steady strides on a "
+         "side in the truth", n_min >= 4),
     ]  # fmt: skip
     if spd is not None:
         goals.append(("30 s session <= 3 s on one core, peak memory <= 400 MB",
