@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import http.client
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -222,7 +224,9 @@ def seed_reads(db_url: str, clinic_name: str) -> None:
     engine.dispose()
 
 
-def bench_reads(base: str, headers: dict, n_readers: int, reads_per_reader: int) -> dict:
+def read_targets(base: str, headers: dict) -> dict:
+    """The seeded patients' ids and the first 20's analyses' ids (looked up before a measured
+    run: these requests are not the reads measured)."""
     with httpx.Client(base_url=base, timeout=30) as c:
         patients = c.get("/api/v1/patients", headers=headers, params={"limit": 200}).json()
         seeded = [x["id"] for x in patients["items"] if x["ref"].startswith("seed-")]
@@ -231,31 +235,66 @@ def bench_reads(base: str, headers: dict, n_readers: int, reads_per_reader: int)
                                          params={"limit": 50}).json()]
             for pid in seeded[:20]
         }  # fmt: skip
-    reads = {
-        "patient list (50)": lambda c, k: c.get("/api/v1/patients", headers=headers,
-                                                params={"limit": 50, "offset": 50 * (k % 4)}),
-        "trend (50 points)": lambda c, k: c.get(
-            f"/api/v1/patients/{seeded[k % len(seeded)]}/trends", headers=headers,
-            params={"parameter": "walking_speed_m_s"}),
-        "report (45 kB)": lambda c, k: c.get(
-            f"/api/v1/analyses/{analyses[seeded[k % 20]][k % 50]}", headers=headers),
-        "caseload summary (50)": lambda c, k: c.get(
-            "/api/v1/patients/summary", headers=headers,
-            params={"limit": 50, "offset": 50 * (k % 4)}),
+    return {"seeded": seeded, "analyses": analyses}
+
+
+def read_paths(targets: dict) -> dict:
+    """The four dashboard reads: name -> k -> the k-th request's path and query."""
+    seeded, analyses = targets["seeded"], targets["analyses"]
+    page = "?limit=50&offset={}"
+    return {
+        "patient list (50)": lambda k: "/api/v1/patients" + page.format(50 * (k % 4)),
+        "trend (50 points)": lambda k: (f"/api/v1/patients/{seeded[k % len(seeded)]}/trends"
+                                        "?parameter=walking_speed_m_s"),
+        "report (45 kB)": lambda k: f"/api/v1/analyses/{analyses[seeded[k % 20]][k % 50]}",
+        "caseload summary (50)": lambda k: "/api/v1/patients/summary" + page.format(50 * (k % 4)),
     }  # fmt: skip
+
+
+class Reader:
+    """One dashboard reader: a kept-alive HTTP/1.1 connection of the standard library's
+    http.client (a quarter of httpx's client CPU time per request, measured), sending what
+    httpx sent (Accept, Accept-Encoding, Connection: keep-alive, User-Agent, Authorization)
+    and checking the answer as ``raise_for_status`` did (2xx, body read to the end)."""
+
+    def __init__(self, base: str, headers: dict) -> None:
+        url = httpx.URL(base)
+        self.conn = http.client.HTTPConnection(url.host, url.port, timeout=30)
+        self.headers = {"Accept": "*/*", "Accept-Encoding": "gzip, deflate",
+                        "Connection": "keep-alive", "User-Agent": "telegait-bench",
+                        **headers}  # fmt: skip
+
+    def get(self, path: str) -> bytes:
+        self.conn.request("GET", path, headers=self.headers)
+        response = self.conn.getresponse()
+        body = response.read()
+        if not 200 <= response.status < 300:
+            raise RuntimeError(f"GET {path}: {response.status} {body[:200]!r}")
+        return body
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def bench_reads(base: str, headers: dict, n_readers: int, reads_per_reader: int,
+                targets: dict) -> dict:  # fmt: skip
+    reads = read_paths(targets)
     latencies: dict[str, list[float]] = {name: [] for name in reads}
     lock = threading.Lock()
 
     def reader(r: int) -> None:
-        with httpx.Client(base_url=base, timeout=30) as c:
+        client = Reader(base, headers)
+        try:
             for k in range(reads_per_reader):
                 name = list(reads)[(r + k) % len(reads)]
+                path = reads[name](r * reads_per_reader + k)
                 t0 = time.perf_counter()
-                resp = reads[name](c, r * reads_per_reader + k)
+                client.get(path)
                 dt_s = time.perf_counter() - t0
-                resp.raise_for_status()
                 with lock:
                     latencies[name].append(dt_s)
+        finally:
+            client.close()
 
     t0 = time.perf_counter()
     with ThreadPoolExecutor(n_readers) as pool:
@@ -322,10 +361,41 @@ def pids_of(*args: str) -> list[int]:
     return [int(p) for p in out.split()]
 
 
+def connections_by_process(port: int) -> list[int]:
+    """How many established connections to ``port`` each server process holds (from ss),
+    most first."""
+    out = subprocess.run(["ss", "-tnpH", "state", "established", f"( sport = :{port} )"],
+                         capture_output=True, text=True).stdout  # fmt: skip
+    counts: dict[str, int] = {}
+    for pid in re.findall(r"pid=(\d+)", out):
+        counts[pid] = counts.get(pid, 0) + 1
+    return sorted(counts.values(), reverse=True)
+
+
+def wait_all_serving(base: str, processes: int, timeout_s: float = 60) -> None:
+    """Until every one of the API's ``processes`` accepts connections: uvicorn's workers come
+    up one after the other, and readers that connect before the last one is up all land on
+    the others, for the whole run (their connections are kept alive)."""
+    port = httpx.URL(base).port
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with ThreadPoolExecutor(4 * processes) as pool:
+            readers = list(pool.map(lambda _: Reader(base, {}), range(4 * processes)))
+            list(pool.map(lambda r: r.get("/healthz"), readers))
+        serving = len(connections_by_process(port))
+        for r in readers:
+            r.close()
+        if serving >= processes:
+            return
+        time.sleep(0.5)
+    raise TimeoutError(f"not all {processes} API processes serve after {timeout_s} s")
+
+
 def measured_reads(base: str, headers: dict, api: subprocess.Popen, n_readers: int,
                    reads_per_reader: int) -> dict:  # fmt: skip
     """bench_reads with the CPU time per request of the API processes, PostgreSQL's backends
-    and this client process, and the load average before and after."""
+    and this client process, the load average before and after, and how the readers'
+    connections were spread over the API processes (sampled 1 s into the run)."""
     import resource
 
     def client_ms() -> float:
@@ -333,12 +403,19 @@ def measured_reads(base: str, headers: dict, api: subprocess.Popen, n_readers: i
         return 1000 * (r.ru_utime + r.ru_stime)
 
     api_pids = [api.pid, *pids_of("-P", str(api.pid))]
+    targets = read_targets(base, headers)
+    spread: list[int] = []
+    sampler = threading.Timer(1.0, lambda: spread.extend(connections_by_process(
+        httpx.URL(base).port)))  # fmt: skip
     load_before = os.getloadavg()
     before = (cpu_ms(api_pids), cpu_ms(pids_of("-x", "postgres")), client_ms())
-    result = bench_reads(base, headers, n_readers, reads_per_reader)
+    sampler.start()
+    result = bench_reads(base, headers, n_readers, reads_per_reader, targets)
     after = (cpu_ms(api_pids), cpu_ms(pids_of("-x", "postgres")), client_ms())
+    sampler.cancel()
     result["cpu_ms"] = [(b - a) / result["n"] for a, b in zip(before, after, strict=True)]
     result["load"] = (load_before, os.getloadavg())
+    result["connections"] = spread
     return result
 
 
@@ -353,7 +430,10 @@ def bench_read_setups(env: dict, headers: dict, log: Path) -> list[tuple[str, di
         api = start(api_args(port, processes, server), env, log)
         try:
             wait_healthy(base, api, log)
-            bench_reads(base, headers, 1, 8)  # warm: connections, prepared statements
+            wait_all_serving(base, processes)
+            # warm, as a server that has run a while: every process's pooled connections and
+            # their prepared statements (psycopg prepares a statement at its 5th execution)
+            bench_reads(base, headers, N_READERS, 20, read_targets(base, headers))
             alone = measured_reads(base, headers, api, 1, 80)
             print(f"{name}, 1 reader: {alone}", flush=True)
             loaded = measured_reads(base, headers, api, N_READERS, READS_PER_READER)
@@ -377,8 +457,12 @@ def reads_section(
             _, a50, a95 = r["alone"]["reads"][k]
             rows.append(f"| {k} | {processes} | {a50:.0f} / {a95:.0f} ms | {n} | {p50:.0f} ms "
                         f"| {p95:.0f} ms | {'yes' if p95 < 100 else 'no'} |")  # fmt: skip
+
+    def spread(r: dict) -> str:
+        return "/".join(str(n) for n in r.get("connections") or []) or "-"
+
     cpu = [f"| {processes} | {r[m]['rps']:.0f} | " + " | ".join(f"{x:.1f}" for x in r[m]["cpu_ms"])
-           + f" | {load(r[m])} |"
+           + f" | {spread(r[m])} | {load(r[m])} |"
            for processes, r in setups for m in ("alone", "loaded")]  # fmt: skip
     return [
         "## Dashboard reads",
@@ -387,7 +471,7 @@ def reads_section(
             if full_run
             else "`python bench/bench_service.py --reads-only` (this section only)"
         )
-        + f", {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M UTC}",
+        + f", {dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M UTC}, on {machine()[1]}",
         "",
         f"{N_PATIENTS} patients x {SESSIONS_PER_PATIENT} sessions seeded ({seed_s:.0f} s, then "
         "`VACUUM ANALYZE` as autovacuum would); the mix of four reads in turn, each also writing "
@@ -395,18 +479,24 @@ def reads_section(
         f"{N_READERS} concurrent readers ({N_READERS * READS_PER_READER} requests). "
         "Goal: p95 < 100 ms under the 20 readers. Loop: `uvloop` is the default (uvloop + "
         "httptools), `asyncio` the standard library's loop with h11 (`telegait serve --loop "
-        "asyncio --http h11`), the A/B measured in the same run.",
+        "asyncio --http h11`), the A/B measured in the same run. Each server is first warmed "
+        f"as one that has run a while ({N_READERS} readers x 20 requests: every process's pooled "
+        "connections and their prepared statements) and waited for until all its API processes "
+        "accept connections. Each reader is a thread with one kept-alive HTTP/1.1 connection of "
+        "the standard library's `http.client` (a quarter of httpx's CPU per request, which "
+        "shares these CPUs with the server), sending the headers httpx sent and checking each "
+        "answer (2xx, body read); the client's CPU stays a column of its own below.",
         "",
         "| read | API processes, loop | alone p50 / p95 | n | p50 | p95 | goal met |",
         "|---|---|---|---|---|---|---|",
         *rows,
         "",
         "CPU time per request (ms, all four reads averaged) of the API process(es), PostgreSQL's "
-        "backends and the benchmark's client process, from /proc; load average (1/5/15 min) "
-        "before -> after:",
+        "backends and the benchmark's client process, from /proc; the readers' connections per "
+        "API process (sampled 1 s into the run); load average (1/5/15 min) before -> after:",
         "",
-        "| API processes, loop | req/s | API | PostgreSQL | client | load |",
-        "|---|---|---|---|---|---|",
+        "| API processes, loop | req/s | API | PostgreSQL | client | readers per process | load |",
+        "|---|---|---|---|---|---|---|",
         *cpu,
         "",
         f"With {N_READERS} closed-loop readers, p95 < 100 ms needs a mean well under 100 ms, "

@@ -44,6 +44,9 @@ class ServerSettings(BaseModel):
     device_rate_per_s: float = Field(50.0, gt=0, description="Ingest requests per device")
     device_burst: int = Field(200, gt=0)
     workers: int = Field(2, ge=0, le=64, description="Worker processes of `telegait serve`")
+    api_threads: int = Field(4, ge=1, le=256, description=(
+        "Threads per API process running requests' work (their transactions) at once; further "
+        "requests wait their turn (docs/service.md, Dashboard reads)"))  # fmt: skip
     job_lease_s: float = Field(30.0, gt=0, description="A job whose lease expires is re-run")
     job_max_attempts: int = Field(4, ge=1)
     job_retry_backoff_s: float = Field(5.0, ge=0, description="Doubles with every attempt")

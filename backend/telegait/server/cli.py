@@ -145,8 +145,9 @@ def serve(
                               env=os.environ.copy()) for _ in range(n)]  # fmt: skip
     typer.echo(f"TeleGait API on http://{host}:{port}/docs ({api_processes} API processes) "
                f"with {n} worker processes")  # fmt: skip
-    options = {"host": host, "port": port, "log_level": "warning", "loop": loop.value,
-               "http": http.value}  # fmt: skip
+    # no access log (at "warning" it was never printed, but its fields were formatted per request)
+    options = {"host": host, "port": port, "log_level": "warning", "access_log": False,
+               "loop": loop.value, "http": http.value}  # fmt: skip
     try:
         if api_processes == 1:
             uvicorn.run(create_app(), **options)

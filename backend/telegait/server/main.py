@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 from pathlib import Path
 
+from anyio import to_thread
 from fastapi import FastAPI
 from fastapi.responses import FileResponse
 
@@ -27,10 +30,22 @@ def create_app(ctx: ServerContext | None = None) -> FastAPI:
     """The API with every router, the error handlers and the request limits."""
     ctx = ctx or ServerContext.from_settings()
     s = ctx.config.settings
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        # The thread pool that runs every sync route (and the session's end of an async one):
+        # a few threads, not anyio's 40. Requests beyond them wait in the event loop, in order,
+        # instead of contending for the GIL and for PostgreSQL's CPU: with 4 (2 API processes
+        # on 2 CPUs, 20 readers) the dashboard reads' p95 was 79-100 ms against 98-130 ms with
+        # 40 in the same minutes (bench/results/service.md).
+        to_thread.current_default_thread_limiter().total_tokens = s.api_threads
+        yield
+
     app = FastAPI(
         title="TeleGait processing service",
         version=API_VERSION,
         description="Ingest for capture agents, results for the dashboard and integrations.",
+        lifespan=lifespan,
     )
     app.state.ctx = ctx
     app.state.rate_limiter = TokenBucket(s.device_rate_per_s, s.device_burst)

@@ -15,10 +15,10 @@ from telegait.server.accounts.schemas import (
     UserIn,
     UserOut,
 )
-from telegait.server.core.deps import Admin, AnyPrincipal, Ctx, DbSession
+from telegait.server.core.deps import Admin, AnyPrincipal, Ctx, DbSession, TransactionRoute
 from telegait.server.core.errors import Forbidden, errors
 
-router = APIRouter(prefix="/api/v1", tags=["accounts"])
+router = APIRouter(prefix="/api/v1", tags=["accounts"], route_class=TransactionRoute)
 
 
 @router.post("/auth/login", operation_id="auth_login", response_model=TokenOut,

@@ -72,7 +72,9 @@ def logout(*, session: Session, secret_key: bytes, token: str) -> None:
         session.flush()
 
 
-# The two lookups of every request, built once (compiled once, no per-request construction).
+# The two lookups of every request, built once (compiled once, no per-request construction)
+# and run on the session's connection: a Core execution, in the request's transaction, without
+# the ORM's result handling (a quarter of the lookup's API CPU time, measured).
 _SESSION_USER = (
     select(User.clinic_id, User.id, User.role)
     .join(UserSession, UserSession.user_id == User.id)
@@ -87,9 +89,11 @@ _API_KEY = select(ApiKey.clinic_id, ApiKey.id, ApiKey.scopes).where(
 
 def principal_for_session(*, session: Session, secret_key: bytes, token: str) -> Principal | None:
     """The user of a live session token: one indexed lookup of its keyed SHA-256 (no argon2)."""
-    row = session.execute(
-        _SESSION_USER, {"token_hash": token_hash(secret_key, token), "now": utcnow()}
-    ).first()
+    row = (
+        session.connection()
+        .execute(_SESSION_USER, {"token_hash": token_hash(secret_key, token), "now": utcnow()})
+        .first()
+    )
     if row is None:
         return None
     scopes = ADMIN_SCOPES if row.role == "admin" else CLINICIAN_SCOPES
@@ -98,7 +102,7 @@ def principal_for_session(*, session: Session, secret_key: bytes, token: str) ->
 
 def principal_for_api_key(*, session: Session, secret_key: bytes, key: str) -> Principal | None:
     """The integration of a live API key: one indexed lookup of its keyed SHA-256."""
-    row = session.execute(_API_KEY, {"key_hash": token_hash(secret_key, key)}).first()
+    row = session.connection().execute(_API_KEY, {"key_hash": token_hash(secret_key, key)}).first()
     if row is None:
         return None
     return Principal(clinic_id=row.clinic_id, kind="api_key", id=row.id,

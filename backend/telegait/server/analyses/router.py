@@ -13,7 +13,6 @@ from telegait.server.analyses import exports
 from telegait.server.analyses import frames as frames_service
 from telegait.server.analyses import service as analyses_service
 from telegait.server.analyses.schemas import (
-    AnalysisHead,
     AnalysisOut,
     AnalysisSummary,
     CorrectionIn,
@@ -29,15 +28,23 @@ from telegait.server.analyses.schemas import (
     SubjectModelOut,
     TrajectoriesOut,
     TrendOut,
-    TrendPoint,
 )
-from telegait.server.core.deps import Admin, Ctx, DbSession, Device, ReadReports, WriteReports
+from telegait.server.core.deps import (
+    Admin,
+    Ctx,
+    DbSession,
+    Device,
+    ReadReports,
+    TransactionRoute,
+    WriteReports,
+)
 from telegait.server.core.errors import errors
+from telegait.server.core.responses import json_bytes, json_response
 from telegait.server.patients import service as patients_service
 from telegait.server.recordings.models import Recording
 
-router = APIRouter(prefix="/api/v1", tags=["analyses"])
-agent = APIRouter(prefix="/api/v1/ingest", tags=["ingest"])
+router = APIRouter(prefix="/api/v1", tags=["analyses"], route_class=TransactionRoute)
+agent = APIRouter(prefix="/api/v1/ingest", tags=["ingest"], route_class=TransactionRoute)
 
 _MEDIA = {"csv": "text/csv", "json": "application/json", "c3d": "application/octet-stream",
           "trc": "text/plain"}  # fmt: skip
@@ -85,12 +92,11 @@ def get_trend(
     ],
     since: dt.datetime | None = None,
     until: dt.datetime | None = None,
-) -> TrendOut:
+) -> Response:
     """One report parameter over time."""
-    rows = analyses_service.trend(session=session, principal=principal, patient_id=patient_id,
-                                  parameter=parameter, since=since, until=until)  # fmt: skip
-    points = [TrendPoint(analysis_id=i, recorded_at=t, status=s, value=v) for i, t, s, v in rows]
-    return TrendOut(parameter=parameter, points=points)
+    points = analyses_service.trend(session=session, principal=principal, patient_id=patient_id,
+                                    parameter=parameter, since=since, until=until)  # fmt: skip
+    return json_response({"parameter": parameter, "points": points})
 
 
 _NOT_MODIFIED = {304: {"description": "Not modified: the If-None-Match ETag is current"}}
@@ -113,8 +119,8 @@ def get_analysis(
     If-None-Match it is 304 without a body (the read is audited either way)."""
     row = analyses_service.read_report(session=session, principal=principal,
                                        analysis_id=analysis_id)  # fmt: skip
-    head = AnalysisHead.model_validate(row).model_dump_json().encode()
-    body = b"".join((head[:-1], b',"report":', row.report_json.encode(), b"}"))
+    report = row.pop("report_json")
+    body = b"".join((json_bytes(row)[:-1], b',"report":', report.encode(), b"}"))
     etag = f'"{hashlib.sha256(body).hexdigest()[:32]}"'
     headers = {"ETag": etag, "Cache-Control": "private, no-cache"}
     if _is_current(if_none_match, etag):

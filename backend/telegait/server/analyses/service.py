@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+import functools
 import uuid
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from sqlalchemy import ColumnElement, Float, Text, bindparam, case, cast, func, select, update
+from sqlalchemy import (
+    ColumnElement,
+    Float,
+    Text,
+    and_,
+    bindparam,
+    case,
+    cast,
+    func,
+    select,
+    true,
+    update,
+)
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -28,6 +41,7 @@ from telegait.server.analyses.pipeline import (
 from telegait.server.analyses.schemas import AnalysisSummary
 from telegait.server.audit import service as audit_service
 from telegait.server.core.context import ServerContext
+from telegait.server.core.db import UTCDateTime, dict_rows
 from telegait.server.core.errors import BadRequest, Conflict, Forbidden, NotFound
 from telegait.server.core.security import DevicePrincipal, Principal
 from telegait.server.patients import service as patients_service
@@ -202,21 +216,24 @@ _REPORT = (
 )  # fmt: skip
 
 
-def read_report(*, session: Session, principal: Principal, analysis_id: uuid.UUID) -> Any:
-    """The analysis' AnalysisHead columns and its stored report as JSON text (``report_json``),
+def read_report(
+    *, session: Session, principal: Principal, analysis_id: uuid.UUID
+) -> dict[str, Any]:
+    """The analysis' AnalysisHead fields and its stored report as JSON text (``report_json``),
     in one query that also checks the clinic (404 otherwise), audited as ``analysis.read``.
 
     The report is served as the database holds it: it was validated as a GaitReport when it
     was stored, so it is neither parsed nor re-validated on every read.
     """
-    row = session.execute(
+    rows = dict_rows(session.connection().execute(  # Core: no ORM result handling
         _REPORT, {"analysis_id": analysis_id, "clinic_id": principal.clinic_id}
-    ).first()
-    if row is None:
+    ))  # fmt: skip
+    if not rows:
         raise NotFound("no such analysis")
+    row = rows[0]
     audit_service.record(session=session, actor=principal, action="analysis.read",
-                         patient_id=row.patient_id, resource_type="analysis",
-                         resource_id=row.id)  # fmt: skip
+                         patient_id=row["patient_id"], resource_type="analysis",
+                         resource_id=row["id"])  # fmt: skip
     return row
 
 
@@ -322,14 +339,14 @@ def report_at_revision(
     return _with_angle_cycles(ctx, analysis, report)
 
 
-def _report_value(parameter: str, session: Session) -> ColumnElement[Any]:
+def _report_value(parameter: str, dialect: str) -> ColumnElement[Any]:
     """A dotted report path as a number in SQL (NULL when absent or not a number).
 
     The database extracts it (``#>`` on PostgreSQL, ``json_extract`` on SQLite), so a trend
     never loads whole reports into the API process.
     """
     keys = parameter.split(".")
-    if session.get_bind().dialect.name == "sqlite":
+    if dialect == "sqlite":
         path = "$" + "".join(f"[{k}]" if k.isdigit() else f".{k}" for k in keys)
         is_number = func.json_type(Analysis.report, path).in_(("integer", "real"))
         return case((is_number, func.json_extract(Analysis.report, path)), else_=None)
@@ -338,29 +355,54 @@ def _report_value(parameter: str, session: Session) -> ColumnElement[Any]:
     return case((is_number, cast(node.as_string(), Float)), else_=None)
 
 
+@functools.lru_cache(maxsize=256)  # bounded: report paths come from the request
+def _trend_statement(parameter: str, dialect: str, since: bool, until: bool) -> Any:
+    """The trend's one query: the patient, if in the clinic, outer-joined to its current
+    analyses (so no row means no such patient, one row of nulls no analysis). Built once per
+    parameter and bounds: building a statement costs more CPU than running it."""
+    a = Analysis
+    on = [a.patient_id == Patient.id, a.current == true()]
+    if since:
+        on.append(a.recorded_at >= bindparam("since", type_=UTCDateTime))
+    if until:
+        on.append(a.recorded_at < bindparam("until", type_=UTCDateTime))
+    value = getattr(a, parameter) if parameter in KEY_COLUMNS else _report_value(parameter, dialect)
+    return (
+        select(a.id.label("analysis_id"), a.recorded_at, a.status, value.label("value"))
+        .select_from(Patient).outerjoin(a, and_(*on))
+        .where(Patient.id == bindparam("patient_id"), Patient.clinic_id == bindparam("clinic_id"))
+        .order_by(a.recorded_at, a.id)
+    )  # fmt: skip
+
+
 def trend(
     *, session: Session, principal: Principal, patient_id: uuid.UUID, parameter: str,
     since: Any, until: Any,
-) -> list[tuple[uuid.UUID, Any, str, float | None]]:  # fmt: skip
-    """Values of ``parameter`` over time: a key column, or a dotted path into the report."""
-    patients_service.require_patient(session=session, clinic_id=principal.clinic_id,
-                                     patient_id=patient_id)  # fmt: skip
-    column = parameter in KEY_COLUMNS
-    if not column and not all(part.replace("_", "").isalnum() for part in parameter.split(".")):
+) -> list[dict[str, Any]]:  # fmt: skip
+    """Values of ``parameter`` over time: a key column, or a dotted path into the report; as
+    TrendPoint dicts (``analysis_id``, ``recorded_at``, ``status``, ``value``), in one query
+    that also checks the patient's clinic (404 otherwise)."""
+    if parameter not in KEY_COLUMNS and not all(
+        part.replace("_", "").isalnum() for part in parameter.split(".")
+    ):
         raise BadRequest(f"parameter {parameter!r} is neither a key number nor a report path")
-    where = [Analysis.patient_id == patient_id, Analysis.current.is_(True)]
-    if since is not None:
-        where.append(Analysis.recorded_at >= since)
-    if until is not None:
-        where.append(Analysis.recorded_at < until)
-    value = getattr(Analysis, parameter) if column else _report_value(parameter, session)
-    rows = session.execute(
-        select(Analysis.id, Analysis.recorded_at, Analysis.status, value)
-        .where(*where).order_by(Analysis.recorded_at, Analysis.id)
-    ).all()  # fmt: skip
+    connection = session.connection()  # Core: no ORM result handling
+    statement = _trend_statement(parameter, connection.dialect.name, since is not None,
+                                 until is not None)  # fmt: skip
+    rows = dict_rows(connection.execute(statement, {
+        "patient_id": patient_id, "clinic_id": principal.clinic_id, "since": since,
+        "until": until,
+    }))  # fmt: skip
+    if not rows:
+        raise NotFound("no such patient")
+    if rows[0]["analysis_id"] is None:  # the patient's row alone: no analysis
+        rows = []
+    for row in rows:  # a number of any kind (an int column, SQLite's json_extract) as a float
+        if row["value"] is not None:
+            row["value"] = float(row["value"])
     audit_service.record(session=session, actor=principal, action="analysis.trend",
                          patient_id=patient_id, detail={"parameter": parameter})  # fmt: skip
-    return [(r[0], r[1], r[2], None if r[3] is None else float(r[3])) for r in rows]
+    return rows
 
 
 def load_trajectories(ctx: ServerContext, analysis: Analysis):

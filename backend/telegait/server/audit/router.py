@@ -7,10 +7,10 @@ from fastapi import APIRouter, Query
 
 from telegait.server.audit import service as audit_service
 from telegait.server.audit.schemas import AuditEventOut
-from telegait.server.core.deps import Admin, DbSession
+from telegait.server.core.deps import Admin, DbSession, TransactionRoute
 from telegait.server.core.errors import errors
 
-router = APIRouter(prefix="/api/v1/audit-events", tags=["audit"])
+router = APIRouter(prefix="/api/v1/audit-events", tags=["audit"], route_class=TransactionRoute)
 
 
 @router.get("", operation_id="audit_list", response_model=list[AuditEventOut],

@@ -100,7 +100,12 @@ def install_handlers(app: FastAPI) -> None:
         return _json(exc.status_code, exc.error, exc.detail, exc.headers)
 
     @app.exception_handler(RequestValidationError)
-    async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+        from telegait.server.core.deps import refusal_before_validation
+
+        refused = await refusal_before_validation(request)
+        if refused is not None:  # credentials first: 401/403 before 422
+            return _json(refused.status_code, refused.error, refused.detail, refused.headers)
         detail = [
             {"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
             for e in exc.errors()

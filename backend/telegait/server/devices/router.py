@@ -4,12 +4,12 @@ import uuid
 
 from fastapi import APIRouter, Request
 
-from telegait.server.core.deps import Ctx, DbSession, ReadPatients, WriteDevices
+from telegait.server.core.deps import Ctx, DbSession, ReadPatients, TransactionRoute, WriteDevices
 from telegait.server.core.errors import errors
 from telegait.server.devices import service as devices_service
 from telegait.server.devices.schemas import DeviceOut, PairIn, PairingCodeOut, PairOut
 
-router = APIRouter(prefix="/api/v1", tags=["devices"])
+router = APIRouter(prefix="/api/v1", tags=["devices"], route_class=TransactionRoute)
 
 
 @router.post("/patients/{patient_id}/pairing-codes", operation_id="pairing_codes_create",

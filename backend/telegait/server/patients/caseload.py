@@ -25,7 +25,7 @@ from sqlalchemy.orm import Session, aliased
 
 from telegait.server.analyses.models import Analysis
 from telegait.server.audit import service as audit_service
-from telegait.server.core.db import UTCDateTime, utcnow
+from telegait.server.core.db import UTCDateTime, dict_rows, utcnow
 from telegait.server.core.security import Principal
 from telegait.server.jobs.models import Job
 from telegait.server.patients import service as patients_service
@@ -45,8 +45,12 @@ DEFAULT_TREND_N, TREND_MAX_N = 10, 100
 def _recording_columns(patient_id: Any) -> tuple[Any, ...]:
     """Per patient: the sessions since the bound parameters ``since_7d`` and ``since_28d``
     (``n7``, ``n28``: counts on the (patient_id, kind, recorded_at) index) and the last session
-    recording (``last_rec_id``). Correlated subqueries, evaluated for the page's patients
-    only: a third of the PostgreSQL time of a window over all their recordings."""
+    recording (``last_rec_id``, by ``recorded_at``, which every upload sets: the agent's time or
+    the upload's start). Correlated subqueries, evaluated for the page's patients only: a
+    third of the PostgreSQL time of a window over all their recordings. The last one is a
+    backward scan of that index that stops at its first row; ordered by
+    ``coalesce(recorded_at, created_at)``, it read and sorted all the patient's recordings (a
+    fifth of a caseload call's PostgreSQL CPU time, measured)."""
     rc = aliased(Recording, name="rc")  # short names: see _statement
     mine = (rc.patient_id == patient_id, rc.kind == "session")
 
@@ -54,8 +58,8 @@ def _recording_columns(patient_id: Any) -> tuple[Any, ...]:
         after = rc.recorded_at >= bindparam(name, type_=UTCDateTime)
         return select(func.count()).where(*mine, after).scalar_subquery()
 
-    t = func.coalesce(rc.recorded_at, rc.created_at)
-    last = select(rc.id).where(*mine).order_by(t.desc(), rc.id).limit(ONE)
+    last = select(rc.id).where(*mine, rc.recorded_at.is_not(None))
+    last = last.order_by(rc.recorded_at.desc(), rc.id).limit(ONE)
     return (since("since_7d").label("n7"), since("since_28d").label("n28"),
             last.scalar_subquery().label("last_rec_id"))  # fmt: skip
 
@@ -165,7 +169,7 @@ def _statement(search: bool, stored_trend: bool) -> Any:
         .cte("p").prefix_with("MATERIALIZED", dialect="postgresql")
     )  # fmt: skip
     last, s = p.c.last_rec_id, PatientSpeedSummary
-    last_at = select(func.coalesce(Recording.recorded_at, Recording.created_at))
+    last_at = select(Recording.recorded_at)
     return (
         select(*p.c, s.n_speeds, s.baseline_m_s, s.recent_m_s,
                s.trend_slope_m_s_per_day if stored_trend else s.last_speeds,
@@ -190,14 +194,15 @@ def caseload(
     now = utcnow()
     params = patients_service.page_params(clinic_id=principal.clinic_id, q=q, limit=limit,
                                           offset=offset)  # fmt: skip
-    rows = list(session.execute(_statement(bool(q), stored_trend), {
+    # a Core execution on the session's connection: no ORM result handling
+    rows = dict_rows(session.connection().execute(_statement(bool(q), stored_trend), {
         **params, "since_7d": now - dt.timedelta(days=7),
         "since_28d": now - dt.timedelta(days=ADHERENCE_DAYS),
-    }).all())  # fmt: skip
+    }))  # fmt: skip
     total = patients_service.page_total(session, rows, params)
     default_rx = patients_service.DEFAULT_PRESCRIPTION["sessions_per_week"]
     items = []
-    for r in (row._asdict() for row in rows):  # dicts: a Row's attributes cost more to read
+    for r in rows:
         per_week = default_rx if r["sessions_per_week"] is None else r["sessions_per_week"]
         prescribed = round(per_week * ADHERENCE_DAYS / 7)
         recorded = r["last_rec_id"] is not None

@@ -3,12 +3,13 @@ from __future__ import annotations
 import uuid
 from typing import Annotated
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Response
 
 from telegait.server.accounts.schemas import NO_NUL_PATTERN
 from telegait.server.audit import service as audit_service
-from telegait.server.core.deps import DbSession, ReadPatients, WritePatients
+from telegait.server.core.deps import DbSession, ReadPatients, TransactionRoute, WritePatients
 from telegait.server.core.errors import errors
+from telegait.server.core.responses import json_response
 from telegait.server.patients import caseload as caseload_service
 from telegait.server.patients import service as patients_service
 from telegait.server.patients.schemas import (
@@ -19,12 +20,11 @@ from telegait.server.patients.schemas import (
     PatientOut,
     PatientPage,
     PatientPatch,
-    PatientSummary,
     PrescriptionIn,
     PrescriptionOut,
 )
 
-router = APIRouter(prefix="/api/v1/patients", tags=["patients"])
+router = APIRouter(prefix="/api/v1/patients", tags=["patients"], route_class=TransactionRoute)
 # No NUL characters: no database stores them in text.
 Search = Annotated[
     str | None, Query(max_length=100, pattern=NO_NUL_PATTERN, description="Name or ref contains")
@@ -41,14 +41,12 @@ def list_patients(
     q: Search = None,
     limit: Annotated[int, Query(ge=1, le=500)] = 50,
     offset: Annotated[int, Query(ge=0, le=1_000_000)] = 0,
-) -> PatientPage:
+) -> Response:
     """The clinic's patients with their latest session, paginated."""
     rows, total = patients_service.list_patients(
         session=session, principal=principal, q=q, limit=limit, offset=offset
     )
-    # from the rows as dicts: validating a Row by its attributes costs 5x the CPU
-    items = [PatientSummary.model_validate(r._asdict()) for r in rows]
-    return PatientPage(items=items, total=total, limit=limit, offset=offset)
+    return json_response({"items": rows, "total": total, "limit": limit, "offset": offset})
 
 
 @router.get("/summary", operation_id="patients_summary", response_model=CaseloadPage,
@@ -60,14 +58,15 @@ def caseload_summary(
     limit: Annotated[int, Query(ge=1, le=500)] = 50,
     offset: Annotated[int, Query(ge=0, le=1_000_000)] = 0,
     trend_sessions: TrendSessions = caseload_service.DEFAULT_TREND_N,
-) -> CaseloadPage:  # fmt: skip
+) -> Response:  # fmt: skip
     """The caseload in one request: per patient the last session (also a failed one), the last
     walking speed and its trend, sessions against the prescription, and the flags."""
     items, total = caseload_service.caseload(session=session, principal=principal, q=q,
                                              limit=limit, offset=offset,
                                              trend_sessions=trend_sessions)  # fmt: skip
-    return CaseloadPage(items=items, total=total, limit=limit, offset=offset,
-                        adherence_days=caseload_service.ADHERENCE_DAYS)  # fmt: skip
+    page = {"items": items, "total": total, "limit": limit, "offset": offset,
+            "adherence_days": caseload_service.ADHERENCE_DAYS}  # fmt: skip
+    return json_response(page)
 
 
 @router.post("", operation_id="patients_create", response_model=PatientOut, status_code=201,

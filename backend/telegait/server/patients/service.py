@@ -17,7 +17,7 @@ from sqlalchemy.orm import Session
 from telegait.server.accounts.models import User
 from telegait.server.analyses.models import Analysis
 from telegait.server.audit import service as audit_service
-from telegait.server.core.db import utcnow
+from telegait.server.core.db import dict_rows, utcnow
 from telegait.server.core.errors import Conflict, Forbidden, NotFound
 from telegait.server.core.security import Principal
 from telegait.server.patients.models import Patient, PatientNote, Prescription
@@ -150,10 +150,10 @@ def _total_statement(search: bool) -> Any:
     return select(page_subquery(search=search).c.total)
 
 
-def page_total(session: Session, rows: list[Any], params: dict) -> int:
+def page_total(session: Session, rows: list[dict[str, Any]], params: dict) -> int:
     """The ``total`` of a page's rows; counted apart only for a page past the end (no rows)."""
     if rows:
-        return rows[0].total
+        return rows[0]["total"]
     if params["offset"] == 0:
         return 0
     counted = {**params, "limit": 1, "offset": 0}
@@ -168,12 +168,17 @@ def _list_statement(search: bool) -> Any:
 
 def list_patients(
     *, session: Session, principal: Principal, q: str | None, limit: int, offset: int
-) -> tuple[list[Any], int]:
+) -> tuple[list[dict[str, Any]], int]:
     """Patients with their session count, last session time and last walking speed, in one
-    query (with the total)."""
+    query (with the total), as dicts of PatientSummary's fields.
+
+    A Core execution on the session's connection (no ORM result handling: nothing of this
+    request is pending to be flushed first)."""
     params = page_params(clinic_id=principal.clinic_id, q=q, limit=limit, offset=offset)
-    rows = list(session.execute(_list_statement(bool(q)), params).all())
+    rows = dict_rows(session.connection().execute(_list_statement(bool(q)), params))
     total = page_total(session, rows, params)
+    for row in rows:
+        del row["total"]
     audit_service.record(session=session, actor=principal, action="patient.list",
                          detail={"n": len(rows), "offset": offset})  # fmt: skip
     return rows, total

@@ -6,7 +6,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Header, Path, Query, Request, Response
 
-from telegait.server.core.deps import Ctx, DbSession, Device, ReadPatients, ReadReports
+from telegait.server.core.deps import (
+    Ctx,
+    DbSession,
+    Device,
+    ReadPatients,
+    ReadReports,
+    TransactionRoute,
+)
 from telegait.server.core.errors import errors
 from telegait.server.jobs.models import Job
 from telegait.server.patients import service as patients_service
@@ -25,8 +32,8 @@ from telegait.server.recordings.schemas import (
     UploadStatus,
 )
 
-ingest = APIRouter(prefix="/api/v1/ingest", tags=["ingest"])
-router = APIRouter(prefix="/api/v1", tags=["recordings"])
+ingest = APIRouter(prefix="/api/v1/ingest", tags=["ingest"], route_class=TransactionRoute)
+router = APIRouter(prefix="/api/v1", tags=["recordings"], route_class=TransactionRoute)
 
 Uid = Annotated[str, Path(pattern=r"^[0-9a-f]{32}$")]
 
