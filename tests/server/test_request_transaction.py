@@ -233,6 +233,10 @@ def test_a_trend_checks_the_clinic_and_bounds_in_one_query(client, db, clinic, o
     assert values() == [0.7, 0.8, 0.9]
     assert values(since=at[1].isoformat(), until=at[2].isoformat()) == [0.8]
     assert values(since=now.isoformat()) == []
+    # A bound without a time zone is UTC (it was a 500: naive against aware timestamps).
+    naive = {"since": at[1].replace(tzinfo=None).isoformat(),
+             "until": at[2].replace(tzinfo=None).isoformat()}  # fmt: skip
+    assert values(**naive) == [0.8]
     empty = clinic.patient("e-1", "Eli Empty")
     r = client.get(f"/api/v1/patients/{empty}/trends", headers=clinic.clinician,
                    params={"parameter": "sides.R.statistics.stance_pct.mean"})  # fmt: skip

@@ -3644,7 +3644,9 @@ export interface operations {
             query: {
                 /** @description A key number (walking_speed_m_s, cadence_steps_min, ...) or a dotted path into the report, e.g. sides.R.statistics.stance_pct.mean */
                 parameter: string;
+                /** @description Recorded at or after (no time zone: UTC) */
                 since?: string | null;
+                /** @description Recorded at or before (no time zone: UTC) */
                 until?: string | null;
             };
             header?: never;

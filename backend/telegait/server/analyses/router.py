@@ -90,10 +90,17 @@ def get_trend(
             ),
         ),
     ],
-    since: dt.datetime | None = None,
-    until: dt.datetime | None = None,
+    since: Annotated[
+        dt.datetime | None, Query(description="Recorded at or after (no time zone: UTC)")
+    ] = None,
+    until: Annotated[
+        dt.datetime | None, Query(description="Recorded at or before (no time zone: UTC)")
+    ] = None,
 ) -> Response:
     """One report parameter over time."""
+    since, until = (
+        t.replace(tzinfo=dt.UTC) if t and t.tzinfo is None else t for t in (since, until)
+    )
     points = analyses_service.trend(session=session, principal=principal, patient_id=patient_id,
                                     parameter=parameter, since=since, until=until)  # fmt: skip
     return json_response({"parameter": parameter, "points": points})
