@@ -97,10 +97,10 @@ def test_a_route_gets_a_verified_principal_and_commits_before_the_answer(
 
 def test_an_api_process_runs_requests_on_api_threads_threads(tmp_path, database_url):
     from anyio import to_thread
-    from conftest import server_settings
     from fastapi.testclient import TestClient
 
     from telegait.server.core.context import ServerContext
+    from tests.server.conftest import server_settings
 
     ctx = ServerContext.from_settings(server_settings(tmp_path, database_url=database_url,
                                                       api_threads=3))  # fmt: skip
