@@ -117,7 +117,8 @@ class WalkLabels:
 
         The mid-plane minus (near side) or plus (far side) the label's lateral offset; SHO,
         HIP and KNEE sway with the trunk, the feet keep to the pass's line (the stance foot
-        stays put while the trunk sways over it: bench_gait.py, labelled 3D error).
+        stays put while the trunk sways over it; with the sway on the feet too, the bench
+        walks' heel-strike median error was 32 ms against 9-11 ms).
         """
         out = np.full((len(self.direction), _N), np.nan)
         lat = np.array([self.lateral_offset_mm[n] for n in MARKER_NAMES])
