@@ -24,7 +24,9 @@ def test_tracklets_follow_moving_markers_and_cut_where_two_meet():
             assert same or not swapped
 
 
-def _label_session(config, seed=0):
+def _label_walk(config, seed=0, lateral_bias_mm=0.0):
+    """Truth-derived detections of a session, its static-trial model (lateral offsets moved
+    out by ``lateral_bias_mm``) and the walk's labels."""
     sim = simulate_session(config)
     tr = sim.truth
     ground = Ground(
@@ -33,11 +35,11 @@ def _label_session(config, seed=0):
     det = truth_detections(tr, ground, np.random.default_rng(seed))
     n_static = sim.header.phases[0].end_frame + 1
     model = build_subject_model(det.xyz_mm[:n_static], ground)
-    f0 = n_static - 1
-    start = label_static_frame(det.xyz_mm[f0], ground)
+    if lateral_bias_mm:
+        biased = {b: v + lateral_bias_mm for b, v in model.lateral_offset_mm.items()}
+        model = model.model_copy(update={"lateral_offset_mm": biased})
+    start = label_static_frame(det.xyz_mm[n_static - 1], ground)
     assert start is not None
-    assigned = np.full((len(det.xyz_mm), len(MARKER_NAMES)), -1)
-    assigned[f0] = [start.index[n] for n in MARKER_NAMES]
     walk = label_walk(
         det.xyz_mm[n_static:],
         det.t_s[n_static:],
@@ -45,6 +47,15 @@ def _label_session(config, seed=0):
         ground,
         first_direction=1 if np.cos(start.facing) > 0 else -1,
     )
+    return sim, ground, det, model, start, walk, n_static
+
+
+def _label_session(config, seed=0):
+    sim, _, det, model, start, walk, n_static = _label_walk(config, seed)
+    tr = sim.truth
+    f0 = n_static - 1
+    assigned = np.full((len(det.xyz_mm), len(MARKER_NAMES)), -1)
+    assigned[f0] = [start.index[n] for n in MARKER_NAMES]
     assigned[n_static:] = walk.index
     t = tr.timestamps_us * 1e-6
     in_pass = np.zeros(len(t), bool)
@@ -244,24 +255,10 @@ def test_sagittal_planes_are_re_measured_when_the_static_trial_misjudged_the_mid
     # 80 mm deep there puts the model's midline 40 mm off, and every far-side plane 80-90 mm
     # (rendered bench walk). Walking, the far foot's markers seen on their own skin give the
     # midline back: each label's plane within 15 mm of the true marker depth, far side too.
-    sim = simulate_session(SessionConfig(seed=1, n_passes=3, static_s=1.5))
+    sim, ground, det, _, _, walk, n_static = _label_walk(
+        SessionConfig(seed=1, n_passes=3, static_s=1.5), seed=2, lateral_bias_mm=40.0
+    )
     tr = sim.truth
-    ground = Ground(
-        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
-    )
-    det = truth_detections(tr, ground, np.random.default_rng(2))
-    n_static = sim.header.phases[0].end_frame + 1
-    model = build_subject_model(det.xyz_mm[:n_static], ground)
-    biased = {b: v + 40.0 for b, v in model.lateral_offset_mm.items()}
-    model = model.model_copy(update={"lateral_offset_mm": biased})
-    start = label_static_frame(det.xyz_mm[n_static - 1], ground)
-    walk = label_walk(
-        det.xyz_mm[n_static:],
-        det.t_s[n_static:],
-        model,
-        ground,
-        first_direction=1 if np.cos(start.facing) > 0 else -1,
-    )
     plane = walk.plane_depth_mm(ground)
     order = [list(tr.marker_names).index(n) for n in MARKER_NAMES]
     true_d = np.asarray(tr.marker_xyz_mm)[n_static:, order] @ ground.depth_direction
