@@ -137,3 +137,21 @@ def test_text_with_nul_characters_is_refused_with_422_not_stored(client, clinic)
     assert client.get(f"/api/v1/patients/{pid}/notes", headers=clinic.clinician).json() == []
     r = client.get("/api/v1/patients", headers=clinic.clinician, params={"q": "a\x00"})
     assert r.status_code == 422
+
+
+def test_an_email_the_openapi_pattern_admits_is_one_the_server_takes(app, client, clinic):
+    """The pattern a client checks and the one the server applies refuse the same addresses:
+    every engine's ``\\s`` differs (U+0085 in Python's and Rust's, U+FEFF in ECMAScript's)."""
+    import re
+
+    schema = app.openapi()["components"]["schemas"]["UserIn"]["properties"]["email"]
+    pattern = re.compile(schema["pattern"])
+    for n, odd in enumerate(["\x00", "\x85", "\ufeff", "\t", "\x7f", "\u2028", "\u00a0"]):
+        email = f"odd{n}{odd}name@clinic.test"
+        body = {"email": email, "name": "Odd", "password": "odd-password-1"}
+        r = client.post("/api/v1/users", headers=clinic.admin, json=body)
+        assert r.status_code == 422 and r.json()["error"] == "validation_error", repr(odd)
+        assert pattern.match(email) is None, repr(odd)
+    body = {"email": "dóc.nüñez@clínica.test", "name": "Doc", "password": "doc-password-2"}
+    assert pattern.match(body["email"])
+    assert client.post("/api/v1/users", headers=clinic.admin, json=body).status_code == 201

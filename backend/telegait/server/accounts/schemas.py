@@ -11,6 +11,11 @@ from pydantic_core import CoreSchema
 from telegait.server.core.security import API_KEY_SCOPES
 
 NO_NUL_PATTERN = r"^[^\x00]*$"
+# Whitespace and control characters spelled out: Python's, pydantic-core's (Rust) and
+# ECMAScript's ``\s`` disagree on U+0085 and U+FEFF, so ``\s`` alone lets a client that
+# checks the OpenAPI pattern send an address the server refuses.
+_NOT_IN_EMAIL = r"@\s\x00-\x1f\x7f-\x9f\u2028\u2029\ufeff"
+EMAIL_PATTERN = rf"^[^{_NOT_IN_EMAIL}]+@[^{_NOT_IN_EMAIL}]+$"
 
 
 def _has_nul(value: Any) -> bool:
@@ -71,7 +76,7 @@ class UserOut(BaseModel):
 
 
 class UserIn(Strict):
-    email: str = Field(min_length=3, max_length=320, pattern=r"^[^@\s]+@[^@\s]+$")
+    email: str = Field(min_length=3, max_length=320, pattern=EMAIL_PATTERN)
     name: str = Field(min_length=1, max_length=200)
     role: Literal["clinician", "admin"] = "clinician"
     password: str = Field(min_length=10, max_length=1000)
