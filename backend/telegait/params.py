@@ -539,6 +539,18 @@ class CalibrationParams(_Frozen):
         meaning="Consecutive frames without significant motion before the scene is still",
         source="not in the paper: 0.1 s at 30 fps",
     )
+    empty_scene_frames: int = _param(
+        30,
+        symbol="-",
+        unit="frames",
+        algorithm="4",
+        ge=0,
+        meaning="Frames of the empty room at the start of the calibration recording (before "
+        "the first motion) whose bright blobs become the interferers and hot pixels that "
+        "every session of the scene leaves out from its first frame (Sec. III-A)",
+        source="not in the paper: Sec. III-A finds the interferers in a session's first "
+        "frame, but a session starts with the subject in view; 1 s at 30 fps",
+    )
     moved_object_gate_px: float = _param(
         15.0,
         symbol="-",

@@ -13,10 +13,11 @@ from telegait.gait.calibration import (
 )
 from telegait.gait.plane_status import known_distances_mm
 from telegait.mocap.camera import CameraModel, pixel_rays, project_points
-from telegait.mocap.pipeline import empty_scene_state, process_frame
+from telegait.mocap.pipeline import process_frame
 from telegait.params import PipelineParams
 from telegait.recording.header import Frame
 from telegait.simulate import CalibrationConfig, SceneConfig, simulate_calibration
+from telegait.simulate.session import interferer_xyz_mm
 
 CAMERA = CameraModel.kinect_v2_default()
 PARAMS = PipelineParams()
@@ -291,9 +292,9 @@ def test_simulated_w_and_r_b_detect_the_markers_in_alg1(simulated):
     four = PARAMS.threshold.model_copy(update={"n_markers": 4})
     params = scene.pipeline_params(PARAMS.model_copy(update={"threshold": four}))
     # The empty room's bright pixels (hot pixels, the reflector on the wall) are interferers
-    # (docs/mocap.md), tracked frame by frame.
-    state = empty_scene_state([f.ir for f in frames[:3]], camera, params)
-    for f in frames[3:]:
+    # (docs/mocap.md): the scene keeps them for every later recording.
+    state = scene.mocap_state(params)
+    for f in frames:
         markers, state = process_frame(f.ir, f.depth_mm, camera, params, state)
     assert len(markers) == 4
     assert (
@@ -321,3 +322,27 @@ def test_simulated_calibration_with_a_reflector_on_the_wall_finds_the_floor_mark
     )
     assert np.max(uv_error) < 0.3
     assert np.max(matched_error_mm(scene.marker_xyz_mm, cal.truth.floor_marker_xyz_mm)) < 6.0
+    # The empty room (Sec. III-A): the reflector where it was (it drifts), the hot pixels.
+    camera = cal.header.camera_model()
+    empty_t_s = np.linspace(0.0, cal.config.empty_s, 50)
+    reflector_uv = project_points(camera, interferer_xyz_mm(cal.scene, empty_t_s))
+    assert len(scene.interferer_uv_px) == 1
+    assert np.min(np.linalg.norm(reflector_uv - scene.interferer_uv_px, axis=1)) < 0.5
+    assert scene.interferer_radius_px[0] > 1.0 and scene.interferer_area_px[0] > 4
+    hot = np.flatnonzero(cal.renderer.defects.hot.ravel())
+    assert len(hot) >= 5 and set(scene.hot_pixel_index) == set(hot)
+    state = scene.mocap_state(PARAMS)
+    assert np.array_equal(state.defect_index, np.sort(hot))
+    assert np.array_equal(state.tracks[0].uv_px, scene.interferer_uv_px[0])
+
+
+def test_a_scene_saved_before_the_empty_room_was_kept_loads_with_nothing_known_of_it():
+    scene = calibrate_scene(constructed_recording(rectangle_on_floor()), CAMERA, PARAMS)
+    old = {k: v for k, v in scene.to_dict().items() if not k.startswith(("interferer", "hot"))}
+    loaded = SceneCalibration.from_dict(old)
+    assert loaded.interferer_uv_px.shape == (0, 2) and loaded.hot_pixel_index.size == 0
+    state = loaded.mocap_state(PARAMS)
+    assert state.tracks == () and state.defect_index.size == 0
+    del old["floor_normal"]
+    with pytest.raises(ValueError, match="missing \\['floor_normal'\\]"):
+        SceneCalibration.from_dict(old)

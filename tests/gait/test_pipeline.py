@@ -18,7 +18,13 @@ from telegait.mocap.camera import CameraModel
 from telegait.mocap.locate import locate_markers
 from telegait.mocap.pipeline import FrameFlag, FrameMarkers
 from telegait.params import PipelineParams
-from telegait.simulate import SessionConfig, simulate_session
+from telegait.simulate import (
+    CalibrationConfig,
+    SceneConfig,
+    SessionConfig,
+    simulate_calibration,
+    simulate_session,
+)
 
 
 def _scene(sim):
@@ -57,6 +63,38 @@ def test_session_not_fitting_the_stored_model_is_flagged_not_analysed():
     rep = analyse(rec, scene, stored)
     assert rep.status == "failed"
     assert "do not fit the subject model" in rep.reasons[0] and "HIP-KNEE" in rep.reasons[0]
+
+
+def test_the_scene_calibration_s_empty_room_is_left_out_of_the_session_from_its_first_frame():
+    # One home: the calibration's empty room shows the wall reflector and the camera's hot
+    # pixels; the session, recorded later with the subject in view from its first frame,
+    # leaves them out of detection (without the scene's empty room each is a blob per frame).
+    from telegait.gait.calibration import calibrate_scene
+
+    home = SceneConfig(interferer=True)
+    cal = simulate_calibration(CalibrationConfig(seed=3, scene=home, empty_s=0.4,
+                                                 placing_s=0.8, still_s=0.5))  # fmt: skip
+    scene = calibrate_scene(cal.frames(), cal.header.camera_model(), PipelineParams())
+    sim = simulate_session(SessionConfig(seed=3, n_passes=1, static_s=0.5, scene=home))
+    n = sim.header.phases[0].end_frame + 3
+    rec = SimpleNamespace(header=sim.header, frames=lambda: (sim.render_frame(i) for i in range(n)))
+    hot = np.argwhere(sim.renderer.defects.hot)[:, ::-1]  # (u, v)
+    reflector = sim.truth.interferer_uv_px[:n]
+
+    def bright_points(found) -> tuple[int, int]:
+        """(hot pixels, reflector) detected over the frames."""
+        n_hot = n_reflector = 0
+        for m in found.markers:
+            uv = m.uv_px.reshape(-1, 1, 2)
+            n_hot += int((np.linalg.norm(uv - hot[None], axis=2) < 0.5).sum())
+            n_reflector += int((np.linalg.norm(uv[:, 0] - reflector[m.index], axis=1) < 3).sum())
+        return n_hot, n_reflector
+
+    with_room = analyse_session(rec, scene)
+    assert len(with_room.markers) == n
+    assert bright_points(with_room) == (0, 0)
+    without = analyse_session(rec, _scene(sim))
+    assert bright_points(without) == (len(hot) * n, n)
 
 
 def _markers(i, uv, n_pixels):

@@ -283,7 +283,7 @@ def simulated_home(request, tmp_path_factory):
     )
 
     cache = getattr(request.config, "cache", None)
-    folder = cache.mkdir("telegait-server-sim-v1") if cache else tmp_path_factory.mktemp("sim")
+    folder = cache.mkdir("telegait-server-sim-v2") if cache else tmp_path_factory.mktemp("sim")
     cal, ses = folder / "calibration.tgr", folder / "session.tgr"
     _simulated(cal, simulate_calibration(CalibrationConfig(empty_s=0.4, placing_s=0.6,
                                                            still_s=0.5)))  # fmt: skip

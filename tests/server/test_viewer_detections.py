@@ -86,10 +86,11 @@ def test_every_frames_detections_are_stored_and_served_as_the_pipeline_found_the
     for m, uv in zip(found, detected, strict=True):
         assert np.abs(np.reshape(uv, (-1, 2)) - m.uv_px).max(initial=0) <= 0.005 + 1e-4  # rounded
     assert sum(len(d) for d in detected[: static_end + 1]) > 0  # the static trial's are kept
-    # Labelling leaves detections unlabelled (the sensor's hot pixels among them).
+    # The labelled markers are among the detections (the scene's interferers and hot pixels
+    # are not detected at all).
     labelled = [sum(p is not None for p in uv_k) for uv_k in body["uv_px"]]
     walk = [len(detected[j]) for j in body["frames"]]
-    assert all(d > n for d, n in zip(walk, labelled, strict=True)), (walk, labelled)
+    assert all(d >= n for d, n in zip(walk, labelled, strict=True)), (walk, labelled)
 
 
 def test_the_markers_answer_has_an_etag_of_the_stored_data_and_a_reprocess_changes_it(

@@ -104,3 +104,20 @@ def test_truth_round_trips_through_npz(short_session, tmp_path):
     np.testing.assert_array_equal(back.heel_strike_s["L"], tr.heel_strike_s["L"])
     assert back.steps == tr.steps and back.passes == tr.passes
     assert back.angles_deg.keys() == tr.angles_deg.keys()
+
+
+def test_the_sensor_defects_belong_to_the_camera_not_to_the_recording():
+    """One home's camera: its calibration and every session share the hot and dead pixels
+    (so a scene calibration's empty room tells the sessions where they are)."""
+    from telegait.simulate import CalibrationConfig, SceneConfig, simulate_calibration
+
+    home = SceneConfig(sensor_seed=3)
+    session = simulate_session(SessionConfig(seed=1, scene=home)).renderer.defects
+    calibration = simulate_calibration(CalibrationConfig(seed=100, scene=home)).renderer.defects
+    assert session.hot.sum() >= 5 and session.dead.sum() >= 5
+    assert np.array_equal(session.hot, calibration.hot)
+    assert np.array_equal(session.dead, calibration.dead)
+    other = simulate_session(SessionConfig(seed=1, scene=SceneConfig(sensor_seed=4))).renderer
+    assert not np.array_equal(session.hot, other.defects.hot)
+    f = simulate_session(SessionConfig(seed=2, scene=home)).render_frame(0)
+    assert np.all(f.ir[session.hot] == 65535) and np.all(f.depth_mm[session.hot] == 0)

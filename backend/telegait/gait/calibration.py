@@ -11,7 +11,10 @@ time at the corners of a rectangle of known size around the walking line):
 3. with all markers down, the diagonal-connection check (step 10), the marker centres
    from the floor depth around each marker (our addition, below), the depth correction
    from the known rectangle, the floor plane, ``r_b`` (step 16), the walking line and its
-   length ``L`` (steps 17-18).
+   length ``L`` (steps 17-18);
+4. the empty room's first frames (before anyone moves) give the interferers and hot pixels
+   that every session of the scene leaves out from its first frame (Sec. III-A, at ``w``):
+   :meth:`SceneCalibration.mocap_state`.
 
 Floor markers are located by fitting a plane to the floor's depth pixels around the
 marker's depth hole and intersecting the centroid's viewing ray with that plane lifted by
@@ -42,12 +45,16 @@ from telegait.gait.plane_status import (
     order_rectangle,
     rectangle_distances_mm,
 )
+from telegait.mocap import cleaning
 from telegait.mocap.camera import CameraModel, pixel_rays, project_points, undistort_pixels
 from telegait.mocap.detect import check_frame, detect_blobs, find_candidates
+from telegait.mocap.pipeline import MocapState, empty_scene_state
 from telegait.params import CalibrationParams, PipelineParams
 from telegait.recording.header import Frame
 
 SCENE_FORMAT = "telegait-scene/1"
+_EMPTY_ROOM_KEYS = ("interferer_uv_px", "interferer_radius_px", "interferer_area_px",
+                    "hot_pixel_index")  # fmt: skip
 _MIN_FLOOR_PIXELS = 12
 _SATURATED_IR = 65535
 _LINE_SEARCH_MM = 8000.0
@@ -118,6 +125,15 @@ class SceneCalibration:
         Longest walking line centred on the markers that stays inside the image.
     walking_direction : ndarray of shape (3,)
         Unit vector from start to end.
+    interferer_uv_px : ndarray of shape (K, 2)
+        The empty room's interferers (Sec. III-A): image position, px.
+    interferer_radius_px, interferer_area_px : ndarray of shape (K,)
+        Their region radius (px) and bright pixel count.
+    hot_pixel_index : ndarray of shape (D,), int
+        The empty room's hot pixels, flat indices ``v * width + u``.
+
+    The last four are empty for a scene saved before they were kept (nothing known of its
+    empty room).
     """
 
     marker_uv_px: NDArray[np.float64]
@@ -140,6 +156,16 @@ class SceneCalibration:
     walking_line_length_mm: float
     visible_line_length_mm: float
     walking_direction: NDArray[np.float64] = field(repr=False)
+    interferer_uv_px: NDArray[np.float64] = field(
+        default_factory=lambda: np.zeros((0, 2)), repr=False
+    )
+    interferer_radius_px: NDArray[np.float64] = field(
+        default_factory=lambda: np.zeros(0), repr=False
+    )
+    interferer_area_px: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), repr=False)
+    hot_pixel_index: NDArray[np.int64] = field(
+        default_factory=lambda: np.zeros(0, np.int64), repr=False
+    )
 
     def correct_depth(self, depth_mm: ArrayLike) -> NDArray[np.float64]:
         """Corrected depth ``(z - bias) / scale`` (same shape; 0 = no reading stays 0)."""
@@ -169,6 +195,23 @@ class SceneCalibration:
         )
         return params.model_copy(update={"threshold": threshold})
 
+    def mocap_state(self, params: PipelineParams) -> MocapState:
+        """The motion capture's starting state for a session of this scene (Sec. III-A).
+
+        The empty room's interferers become Kalman tracks at rest where they were (a track
+        follows an object that drifted since, within its gate), its hot pixels are left out.
+        """
+        tracks = tuple(
+            cleaning.new_track(uv, radius, params.cleaning, area)
+            for uv, radius, area in zip(
+                self.interferer_uv_px,
+                self.interferer_radius_px,
+                self.interferer_area_px,
+                strict=True,
+            )
+        )
+        return MocapState(tracks=tracks, defect_index=np.asarray(self.hot_pixel_index, np.int64))
+
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready values, with ``"format": "telegait-scene/1"``."""
         out: dict[str, Any] = {"format": SCENE_FORMAT}
@@ -180,20 +223,26 @@ class SceneCalibration:
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> SceneCalibration:
-        """Inverse of :meth:`to_dict`; unknown or missing keys are an error."""
+        """Inverse of :meth:`to_dict`; unknown or missing keys are an error, except the empty
+        room's (:data:`_EMPTY_ROOM_KEYS`), which scenes saved before them lack."""
         values = dict(values)
         if values.pop("format", None) != SCENE_FORMAT:
             raise ValueError(f"not a {SCENE_FORMAT} scene calibration")
         names = set(cls.__dataclass_fields__)
-        if set(values) != names:
+        missing = names - set(values) - set(_EMPTY_ROOM_KEYS)
+        if missing or set(values) - names:
             raise ValueError(
-                f"scene calibration keys differ: missing {sorted(names - set(values))}, "
+                f"scene calibration keys differ: missing {sorted(missing)}, "
                 f"unknown {sorted(set(values) - names)}"
             )
         kwargs: dict[str, Any] = {}
         for name, value in values.items():
             kwargs[name] = np.asarray(value, dtype=np.float64) if isinstance(value, list) else value
         kwargs["rectangle_mm"] = tuple(float(v) for v in values["rectangle_mm"])
+        if "interferer_uv_px" in kwargs:
+            kwargs["interferer_uv_px"] = kwargs["interferer_uv_px"].reshape(-1, 2)
+        if "hot_pixel_index" in kwargs:
+            kwargs["hot_pixel_index"] = kwargs["hot_pixel_index"].astype(np.int64)
         return cls(**kwargs)
 
     def save(self, path: str | Path) -> None:
@@ -261,7 +310,7 @@ def calibrate_scene(
             "bad_argument", f"Alg. 4 here needs 4 markers, got {cp.n_calibration_markers}"
         )
     along, across = _spacing(marker_spacing_mm, cp)
-    markers, depth_mean = _scan(frames, camera, cp, on_progress)
+    markers, depth_mean, empty_irs = _scan(frames, camera, cp, on_progress)
     order = order_rectangle(np.array([m.uv_px for m in markers]))
     markers = [markers[i] for i in order]
     uv = np.array([np.median(m.uv_samples, axis=0) for m in markers])
@@ -299,12 +348,15 @@ def calibrate_scene(
     residual = rectangle_distances_mm(corrected) - known
     normal, offset = _floor_plane(corrected, cp.marker_radius_mm)
     start, end, visible = _walking_line(corrected, normal, offset, camera, cp)
+    w = float(min(m.edge_peak_ir for m in markers))
+    at_w = params.threshold.model_copy(update={"initial_threshold_ir": w})
+    empty = empty_scene_state(empty_irs, camera, params.model_copy(update={"threshold": at_w}))
     return SceneCalibration(
         marker_uv_px=uv,
         marker_radius_px=np.array([np.median(m.radius_samples) for m in markers]),
         marker_xyz_mm=corrected,
         raw_marker_xyz_mm=raw,
-        initial_threshold_ir=float(min(m.edge_peak_ir for m in markers)),
+        initial_threshold_ir=w,
         base_radius_px=float(np.mean([np.median(m.radius_samples) for m in markers])),
         depth_scale=scale,
         depth_bias_mm=bias,
@@ -320,6 +372,10 @@ def calibrate_scene(
         walking_line_length_mm=float(np.linalg.norm(end - start)),
         visible_line_length_mm=visible,
         walking_direction=(end - start) / np.linalg.norm(end - start),
+        interferer_uv_px=np.array([t.uv_px for t in empty.tracks]).reshape(-1, 2),
+        interferer_radius_px=np.array([t.region_radius_px for t in empty.tracks]),
+        interferer_area_px=np.array([t.area_px for t in empty.tracks]),
+        hot_pixel_index=empty.defect_index,
     )
 
 
@@ -348,8 +404,9 @@ def _scan(
     camera: CameraModel,
     cp: CalibrationParams,
     on_progress: Callable[[CalibrationProgress], None] | None,
-) -> tuple[list[_Marker], NDArray[np.float64]]:
-    """Steps 1-9 over the recording: the placed markers and the mean still depth."""
+) -> tuple[list[_Marker], NDArray[np.float64], list[NDArray[np.uint16]]]:
+    """Steps 1-9 over the recording: the placed markers, the mean still depth and the
+    empty room's first ``cp.empty_scene_frames`` IR frames (before the first motion)."""
     shape = (camera.height, camera.width)
     markers: list[_Marker] = []
     prev: NDArray[np.int32] | None = None
@@ -359,13 +416,19 @@ def _scan(
     ever_settled = False
     depth_sum = np.zeros(shape)
     depth_count = np.zeros(shape)
+    empty_irs: list[NDArray[np.uint16]] = []
+    ever_moved = False
     for frame in frames:
-        ir = check_frame("frame.ir", frame.ir, shape).astype(np.int32)
+        ir16 = check_frame("frame.ir", frame.ir, shape)
+        ir = ir16.astype(np.int32)
         depth = check_frame("frame.depth_mm", frame.depth_mm, shape)
         moving = prev is not None and _moved_pixels(ir, prev, cp.motion_diff_ir) > (
             cp.motion_min_pixels
         )
         prev = ir
+        ever_moved |= moving
+        if not ever_moved and len(empty_irs) < cp.empty_scene_frames:
+            empty_irs.append(ir16)
         still_run = 0 if moving else still_run + 1
         if moving:
             settled = False
@@ -405,7 +468,7 @@ def _scan(
         )
     with np.errstate(invalid="ignore", divide="ignore"):
         depth_mean = np.where(depth_count > 0, depth_sum / depth_count, 0.0)
-    return markers, depth_mean
+    return markers, depth_mean, empty_irs
 
 
 def _moved_pixels(ir: NDArray[np.int32], prev: NDArray[np.int32], diff_ir: float) -> int:

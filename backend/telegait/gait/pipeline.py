@@ -34,7 +34,7 @@ from telegait.gait.report import GaitReport
 from telegait.gait.trajectories import MarkerTrajectories
 from telegait.mocap.camera import CameraModel
 from telegait.mocap.locate import locate_markers
-from telegait.mocap.pipeline import FrameMarkers, MarkerStream
+from telegait.mocap.pipeline import FrameMarkers, MarkerStream, MocapState
 from telegait.params import PipelineParams
 from telegait.protocols import load_protocol
 
@@ -67,6 +67,10 @@ class SceneGeometry:
 
     def pipeline_params(self, params: PipelineParams) -> PipelineParams:
         return params
+
+    def mocap_state(self, params: PipelineParams) -> MocapState:
+        """Nothing known of the empty room: no interferer tracks, no hot pixels."""
+        return MocapState()
 
 
 @dataclass
@@ -398,7 +402,8 @@ def analyse_session(
             _failed(params, f"recording needs 'static' and 'walk' phases, has {sorted(phases)}")
         )
     camera: CameraModel = header.camera.to_model()
-    stream = MarkerStream(camera, params)
+    # The scene's empty room: its interferers and hot pixels are left out from frame 0.
+    stream = MarkerStream(camera, params, scene.mocap_state(params))
     frames = recording.iter_frames() if hasattr(recording, "iter_frames") else recording.frames()
     modes = _cluster_modes()
     markers: list[FrameMarkers] = []

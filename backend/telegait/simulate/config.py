@@ -57,6 +57,12 @@ class SceneConfig(_Frozen):
         60.0, ge=0, lt=1000, description="amplitude of its slow sideways drift (0 = static)"
     )
     interferer_period_s: float = Field(8.0, gt=0.5)
+    sensor_seed: int = Field(
+        0,
+        ge=0,
+        description="the camera's own dead and hot pixels: one sensor per home set-up, the "
+        "same in its scene calibration and its sessions",
+    )
 
 
 class SubjectConfig(_Frozen):

@@ -60,7 +60,8 @@ class FrameRenderer:
         v, u = np.mgrid[0 : cam.height, 0 : cam.width]
         r = np.hypot(u - cam.cx, v - cam.cy)
         self.radial = r / r.max()
-        self.defects = SensorDefects((cam.height, cam.width), realism, seed)
+        # The sensor's defects belong to the camera, not to one recording.
+        self.defects = SensorDefects((cam.height, cam.width), realism, scene.config.sensor_seed)
         self.bg_ir = surface_ir(
             self.bg_t, self.bg_cos, self.bg_albedo, self.ray_z, realism.illumination_falloff
         )
