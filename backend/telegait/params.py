@@ -858,6 +858,20 @@ class GaitParams(_Frozen):
         source="not in the paper: swing is about 0.4 of the stride in normal gait, 0.2-0.3 on a "
         "paretic side",
     )
+    min_stance_share: float = _param(
+        0.4,
+        symbol="-",
+        unit="stride",
+        algorithm="IV-C strides",
+        gt=0,
+        lt=1,
+        meaning="Where the other foot's heel strike is missing in a stride, a toe off sooner "
+        "than this share of the stride after the heel strike is not the stride's toe off (the "
+        "foot is down until after the other one lands, near mid-stride)",
+        source="not in the paper: stance is about 0.6 of the stride in normal gait and more "
+        "than half in walking (double support); 0.55-0.65 on a paretic side after stroke. A "
+        "hemiparetic bench walk took a mid-stance toe off at 0.32 (stance -43 %)",
+    )
     step_share_min: float = _param(
         0.3,
         symbol="-",

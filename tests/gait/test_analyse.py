@@ -203,6 +203,22 @@ def test_stride_toe_off_and_step_come_only_from_plausible_events():
     assert any("no step length" in why for why in st.reasons)
 
 
+def test_without_the_other_foot_s_strike_a_mid_stance_toe_off_is_not_the_stride_s():
+    # L's strike in R's stride is missed. A spurious R toe off 0.35 of the stride after R's
+    # strike (seen on a hemiparetic bench walk) is no toe off: the true one (1.66 s) is taken,
+    # and without it the stride has no stance rather than a 0.35 one.
+    r = [Contact(1.0, 1.4, 0.0), Contact(2.1, 2.5, 1300.0)]
+    left = [Contact(0.45, 0.85, -650.0)]
+    (st,) = build_strides("R", 0, r, np.array([1.385, 1.66]), left, np.array([1.12]))
+    assert st.to_s == 1.66 and st.opp_hs_s is None
+    (st,) = build_strides("R", 0, r, np.array([1.385]), left, np.array([1.12]))
+    assert st.to_s is None and st.values["stance_s"] is None
+    assert "no toe off of this foot between its heel strikes" in st.reasons
+    (st,) = build_strides("R", 0, r, np.array([1.385]), left, np.array([1.12]),
+                          params=GaitParams(min_stance_share=0.3))  # fmt: skip
+    assert st.to_s == 1.385
+
+
 def test_report_with_a_hidden_segment_round_trips_through_json():
     # A knee never seen: no thigh or shank length, so marker fit rests on the foot alone; no
     # NaN may reach the report (JSON null, which the model then refuses: the service stores it).

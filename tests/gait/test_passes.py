@@ -69,3 +69,30 @@ def test_shoulders_stand_in_when_the_near_hip_hides_and_the_far_hip_is_never_see
     assert np.max(np.linalg.norm(got - pelvis, axis=1)) <= HALF_WIDTH_MM + 1.0
     # through the gap the shoulders carry the seen hip's offset: where the near hip would be
     assert np.max(np.linalg.norm(got[50:59] - (pelvis[50:59] + to_near), axis=1)) < 1.0
+
+
+def test_the_lateral_axis_inside_a_pass_is_across_its_direction_not_the_pelvis_sway() -> None:
+    # A hemiparetic-like pelvis: 1 m/s along +x swaying +-40 mm sideways once a stride (1.1 s),
+    # the far hip (filled in from the near one) 15 mm off for a few frames now and then. The
+    # pelvis velocity swings by ~15 deg with the sway; across the pass it must not.
+    from telegait.gait.passes import WalkingPass, lateral_axis
+
+    traj, _ = out_and_back()
+    t = traj.t_s
+    sway_mm = 40.0 * np.sin(2 * np.pi * t / 1.1)
+    xyz = traj.xyz_mm.copy()
+    xyz[:, :, 2] += sway_mm[:, None]
+    xyz[::17, 1, 2] += 15.0
+    traj = MarkerTrajectories(t, traj.marker_names, xyz, traj.floor_normal, traj.floor_offset_mm)
+    out = WalkingPass(0.3, 3.7, np.array([1.0, 0.0, 0.0]), 1.0, 40.0)
+    back = WalkingPass(4.3, 7.7, np.array([-1.0, 0.0, 0.0]), 1.0, 40.0)
+
+    def off_deg(lat: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        return np.degrees(np.arccos(np.clip(np.abs(lat[sel, 2]), 0.0, 1.0)))
+
+    inside = ((t >= 0.3) & (t <= 3.7)) | ((t >= 4.3) & (t <= 7.7))
+    assert off_deg(lateral_axis(traj), inside).max() > 5.0  # the velocity's axis sways
+    across = lateral_axis(traj, [out, back])
+    assert off_deg(across, inside).max() < 1e-6
+    np.testing.assert_allclose(np.linalg.norm(across, axis=1), 1.0)
+    np.testing.assert_array_equal(across[~inside], lateral_axis(traj)[~inside])  # the turns

@@ -227,7 +227,7 @@ def analyse_trajectories(
             pass_reports,
         )
 
-    events = _foot_events(tr, params, trajectories)
+    events = _foot_events(tr, params, trajectories, passes)
     has_angles = _has_angle_markers(tr)
     results: list[StrideResult] = []
     for i, p in usable:
@@ -469,12 +469,16 @@ def stride_cadences_steps_min(stride_time_s: Sequence[float | None]) -> list[flo
 
 
 def _foot_events(
-    tr: MarkerTrajectories, params: PipelineParams, raw: MarkerTrajectories | None = None
+    tr: MarkerTrajectories,
+    params: PipelineParams,
+    raw: MarkerTrajectories | None = None,
+    passes: Sequence[WalkingPass] = (),
 ) -> dict[str, FootEvents]:
     """Events of both feet with ``params.gait.event_method`` (docs/gait.md, step 4).
 
     ``tr`` are the gap-filled, resampled trajectories; ``raw`` the measured ones (toe offs are
-    re-timed on their samples, see :func:`telegait.gait.events.rocker_events`).
+    re-timed on their samples, see :func:`telegait.gait.events.rocker_events`); the foot
+    frames' pitch axis is across each of ``passes`` (:func:`telegait.gait.passes.lateral_axis`).
     """
     gp = params.gait
     heights = {s: (tr.height_mm(f"{s}_HEEL"), tr.height_mm(f"{s}_TOE")) for s in SIDES}
@@ -482,7 +486,7 @@ def _foot_events(
     if gp.event_method != "alg6_foot":
         return {s: detect_events(tr.t_s, *heights[s], params.events, **kw) for s in SIDES}
     feet = {s: (tr.marker(f"{s}_HEEL"), tr.marker(f"{s}_TOE")) for s in SIDES}
-    lat = lateral_axis(tr)
+    lat = lateral_axis(tr, passes)
     model = fit_foot_model(
         tr.t_s,
         list(feet.values()),

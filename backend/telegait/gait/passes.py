@@ -10,6 +10,7 @@ is the pass's horizontal displacement, normalised.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -158,12 +159,17 @@ def _smooth(t_s: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.floa
         return np.where(den[:, None] > 0.5, num / den[:, None], np.nan)
 
 
-def lateral_axis(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
+def lateral_axis(
+    trajectories: MarkerTrajectories, passes: Sequence[WalkingPass] = ()
+) -> NDArray[np.float64]:
     """Unit horizontal vector across the walking direction per sample (F, 3).
 
-    From the smoothed pelvis velocity in the floor plane; where the pelvis is slower than
-    50 mm/s or unseen, interpolated from the walking samples (all NaN if the subject never walks).
-    The sign is arbitrary (it is used as an axis).
+    Inside each of ``passes``, across its direction of progression ``e_fwd``: a straight pass
+    has one, while the pelvis velocity also carries the step-by-step lateral sway (large in
+    hemiparetic gait) and the jumps of a far hip filled in from the near one. Elsewhere (turns,
+    or no passes given) from the smoothed pelvis velocity in the floor plane; where the pelvis
+    is slower than 50 mm/s or unseen, interpolated from the walking samples (all NaN if the
+    subject never walks). The sign is arbitrary (it is used as an axis).
     """
     t = trajectories.t_s
     n = trajectories.floor_normal
@@ -178,7 +184,11 @@ def lateral_axis(trajectories: MarkerTrajectories) -> NDArray[np.float64]:
     k = np.arange(t.size)
     idx = np.flatnonzero(ok)
     out = np.stack([np.interp(k, idx, lat[:, j]) for j in range(3)], axis=1)
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    for p in passes:
+        across = np.cross(n, p.e_fwd)
+        out[(t >= p.start_s) & (t <= p.end_s)] = across / np.linalg.norm(across)
+    return out
 
 
 def find_passes(

@@ -4,9 +4,9 @@ Definitions (docs/gait.md):
 
 * A stride of side X runs from a heel strike HS_i of X to its next heel strike HS_i+1, with X's
   toe off TO between them and, of the other side, a toe off OT and a heel strike OI.
-* TO is the last toe off after OI (or HS_i when OI is unknown) and more than
-  ``GaitParams.min_swing_share`` of the stride before HS_i+1: in walking the foot leaves after the
-  other one has landed.
+* TO is the last toe off after OI (when OI is unknown, more than ``GaitParams.min_stance_share``
+  of the stride after HS_i) and more than ``GaitParams.min_swing_share`` of the stride before
+  HS_i+1: in walking the foot leaves after the other one has landed.
 * stance = TO - HS_i, swing = HS_i+1 - TO, both also in % of the stride time;
   initial double support = OT - HS_i, terminal double support = TO - OI, double support = both.
 * Stable heel position psi (Fig. 6): the median along ``e_fwd`` of the heel while it is on the
@@ -132,7 +132,8 @@ def build_strides(
     shank_rad : ndarray of shape (K,), optional
         This side's shank angle: its upward zero crossing in swing is "tibia vertical".
     params : GaitParams, optional
-        ``min_swing_share``, ``step_share_min`` and ``step_share_max`` (defaults if None).
+        ``min_stance_share``, ``min_swing_share``, ``step_share_min`` and ``step_share_max``
+        (defaults if None).
 
     Returns
     -------
@@ -150,9 +151,11 @@ def build_strides(
         s.opp_to_s = _one(opp_to_s, c0.hs_s, c1.hs_s)
         s.opp_hs_s = _one(opp_hs, c0.hs_s, c1.hs_s)
         # A toe plateau may break up during the roll; the foot leaves at the last one's end. In
-        # walking it leaves after the other foot has landed (terminal double support) and swings
-        # for more than min_swing_share of the stride: other candidates are not its toe off.
-        lo = c0.hs_s if s.opp_hs_s is None else s.opp_hs_s
+        # walking it leaves after the other foot has landed (terminal double support; unseen,
+        # after min_stance_share of the stride) and swings for more than min_swing_share of the
+        # stride: other candidates are not its toe off.
+        T = c1.hs_s - c0.hs_s
+        lo = c0.hs_s + params.min_stance_share * T if s.opp_hs_s is None else s.opp_hs_s
         s.to_s = _last(to_s, lo, c1.hs_s - params.min_swing_share * (c1.hs_s - c0.hs_s))
         v: dict[str, float | None] = dict.fromkeys(
             (
@@ -171,7 +174,6 @@ def build_strides(
                 "speed_m_s",
             )
         )
-        T = c1.hs_s - c0.hs_s
         v["stride_time_s"] = T
         if s.to_s is None:
             s.reasons.append("no toe off of this foot between its heel strikes")
