@@ -372,14 +372,25 @@ def _wrap(module, name: str, totals: dict[str, list[float]], stage: str) -> None
     setattr(module, name, timed)
 
 
+def peak_rss_mb() -> float:
+    """This process's peak resident memory, MB: ``VmHWM`` of its own address space. Not
+    ``ru_maxrss``, which Linux carries across ``exec``: a child started by this (large) bench
+    process reported the bench's RSS as its own (289 MB right after its imports)."""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return float(line.split()[1]) / 1024
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def speed_child(path: str, scene_json: str) -> None:
     """In a fresh process on one core: analyse once (total, peak RSS), then once by stage.
 
     Wall and CPU time (``time.process_time``) are both kept: on a shared machine the CPU
     time is the better estimate of the time on a quiet core.
     """
-    import resource
-
     import telegait.gait.pipeline as pl
     from telegait.gait.calibration import SceneCalibration
     from telegait.mocap.pipeline import MarkerStream
@@ -387,14 +398,14 @@ def speed_child(path: str, scene_json: str) -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     scene = SceneCalibration.load(Path(scene_json))
-    rss_imports = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss_imports = peak_rss_mb()
     base: dict[str, list[float]] = {}
     with open_recording(path) as rec, _clock(base, "decode only"):  # the floor
         n = sum(1 for _ in rec.iter_frames())
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss0 = peak_rss_mb()
     with open_recording(path) as rec, _clock(base, "analyse"):
         report = pl.analyse(rec, scene)
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss = peak_rss_mb()
     stages: dict[str, list[float]] = {}
     _wrap(MarkerStream, "push", stages, "capture (cleaning, Algs. 1-3)")
     _wrap(pl, "locate_in_modes", stages, "locate in cluster modes (Alg. 5 step 11)")
@@ -607,7 +618,7 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
             "",
             "A child process pinned to one core, one thread (OMP/OPENBLAS/MKL=1, "
             "cv2.setNumThreads(1)): `analyse(open_recording(path), scene)` once for the total "
-            "and the peak RSS (`ru_maxrss`), then once more with each stage timed (wall and "
+            "and the peak RSS (`VmHWM`), then once more with each stage timed (wall and "
             "CPU time; on a loaded machine the CPU time is the better estimate of a quiet "
             "core). Baseline in the same run: decoding the recording alone.",
             "",
