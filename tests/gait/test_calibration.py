@@ -346,3 +346,24 @@ def test_a_scene_saved_before_the_empty_room_was_kept_loads_with_nothing_known_o
     del old["floor_normal"]
     with pytest.raises(ValueError, match="missing \\['floor_normal'\\]"):
         SceneCalibration.from_dict(old)
+
+
+def test_the_empty_room_is_kept_only_if_seen_still_before_anyone_moves():
+    # A saturated reflector on the wall from the first frame (at u 300, v 60), still.
+    frames = constructed_recording(rectangle_on_floor(), reflector_drift_px_per_frame=0.0)
+    scene = calibrate_scene(frames, CAMERA, PARAMS)
+    assert len(scene.interferer_uv_px) == 1
+    assert np.allclose(scene.interferer_uv_px[0], [300.0, 60.0], atol=0.05)
+    assert scene.hot_pixel_index.size == 0  # the constructed sensor has none
+    # Someone passes through from the second frame on (a bright patch moving), then the
+    # markers are placed as before: the room was never seen empty and still first.
+    passing = []
+    for k in range(3):
+        ir = frames[0].ir.copy()
+        ir[200:260, 100 + 40 * k : 130 + 40 * k] = 3000
+        passing.append(Frame(0, 0, ir, frames[0].depth_mm))
+    late = [frames[0], *passing, *frames]
+    late = [Frame(k, k * 33333, f.ir, f.depth_mm) for k, f in enumerate(late)]
+    scene = calibrate_scene(late, CAMERA, PARAMS)
+    assert len(scene.marker_uv_px) == 4
+    assert scene.interferer_uv_px.shape == (0, 2) and scene.mocap_state(PARAMS).tracks == ()

@@ -406,7 +406,8 @@ def _scan(
     on_progress: Callable[[CalibrationProgress], None] | None,
 ) -> tuple[list[_Marker], NDArray[np.float64], list[NDArray[np.uint16]]]:
     """Steps 1-9 over the recording: the placed markers, the mean still depth and the
-    empty room's first ``cp.empty_scene_frames`` IR frames (before the first motion)."""
+    empty room's first ``cp.empty_scene_frames`` IR frames (before the first motion; none if
+    the recording moves within its first ``cp.stillness_frames``)."""
     shape = (camera.height, camera.width)
     markers: list[_Marker] = []
     prev: NDArray[np.int32] | None = None
@@ -468,7 +469,9 @@ def _scan(
         )
     with np.errstate(invalid="ignore", divide="ignore"):
         depth_mean = np.where(depth_count > 0, depth_sum / depth_count, 0.0)
-    return markers, depth_mean, empty_irs
+    # Fewer still frames than stillness_frames before the first motion: the room was never
+    # seen empty and still (someone in view from the start), so nothing is known of it.
+    return markers, depth_mean, empty_irs if len(empty_irs) >= cp.stillness_frames else []
 
 
 def _moved_pixels(ir: NDArray[np.int32], prev: NDArray[np.int32], diff_ir: float) -> int:
