@@ -16,7 +16,7 @@ from pathlib import Path
 
 from telegait.recording import RecordingWriter
 from telegait.simulate.calibration import simulate_calibration
-from telegait.simulate.config import CalibrationConfig, SessionConfig
+from telegait.simulate.config import CalibrationConfig, SceneConfig, SessionConfig
 from telegait.simulate.session import simulate_session
 
 
@@ -41,8 +41,13 @@ def seed_recorded_session(ctx, patient_id: str, work: Path, *, seed: int = 1) ->
 
     cal_path = _render(simulate_calibration(CalibrationConfig(
         seed=seed, empty_s=0.5, placing_s=0.4, still_s=0.5)), work / "calibration.tgr")  # fmt: skip
+    # The home's camera was replaced after its calibration: the new sensor's hot pixels are not
+    # in the scene's empty room, so they are detections that labelling leaves unlabelled (the
+    # camera view draws them as rings).
+    replaced = SceneConfig(sensor_seed=1)
     ses_path = _render(simulate_session(SessionConfig(
-        seed=seed, n_passes=1, static_s=1.0, end_stand_s=0.0)), work / "session.tgr")  # fmt: skip
+        seed=seed, n_passes=1, static_s=1.0, end_stand_s=0.0, scene=replaced)),
+        work / "session.tgr")  # fmt: skip
     real = load_pipeline(ctx.config.pipeline)
     # Analysed as a first session: the seed's subject models are placeholders, not models.
     pipeline = Pipeline(lambda path, scene, _model: real.analyse(path, scene, None),
