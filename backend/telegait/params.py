@@ -967,6 +967,251 @@ class LabellingParams(_Frozen):
         "hemiparetic walks, 1.47 / 0.83 % on the 8 normal ones (5 / 2 mm: 1.08 / 0.88); "
         "with per-side lateral offsets at 2 mm, 2.44 and 0.90 %",
     )
+    none_cost: float = _param(
+        9.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        gt=0,
+        meaning="Cost of leaving a detection unlabelled (a false blob)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    side_sd_track_mm: float = _param(
+        35.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="Spread of a tracklet's median depth about its side's plane, for the side evidence",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    side_sd_frame_mm: float = _param(
+        70.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="Spread of one frame's depth about its side's plane (a detection without a "
+        "tracklet)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    side_cap: float = _param(
+        16.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        gt=0,
+        meaning="Most a side's depth evidence can cost",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    far_near_cap: float = _param(
+        4.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        gt=0,
+        meaning="Most naming far a detection whose depth is near can cost (a far marker seen past "
+        "the body gets the nearer surface's depth)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    near_far_cap: float = _param(
+        8.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        gt=0,
+        meaning="Most naming near a detection whose depth is far can cost; below none_cost, so "
+        "such a marker is labelled rather than dropped",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    foot_pair_sd_mm: float = _param(
+        15.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="Spread of a foot pair's distance (ANKLE-HEEL, ANKLE-TOE, HEEL-TOE) about the "
+        "subject model's",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    foot_order_margin_mm: float = _param(
+        15.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        ge=0,
+        meaning="How far a foot marker may lie out of the HEEL-ANKLE-TOE order along the "
+        "direction of progression before it costs foot_order_cost",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    foot_order_cost: float = _param(
+        20.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        ge=0,
+        meaning="Cost of a foot marker out of order, above its swing height or an ANKLE below its "
+        "standing height",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    short_track_cost: float = _param(
+        2.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        ge=0,
+        meaning="Cost of naming a one-frame tracklet (false blobs are)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    upper_short_factor: float = _param(
+        5.0,
+        symbol="-",
+        unit="-",
+        algorithm="5",
+        ge=0,
+        meaning="short_track_cost is this many times higher for SHO, HIP and KNEE, which are "
+        "always tracked",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    tracklet_vote_cost: float = _param(
+        8.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        ge=0,
+        meaning="Cost, at a full vote, of departing from a tracklet's voted label in the second "
+        "solution",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    far_lateral_cost: float = _param(
+        6.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        ge=0,
+        meaning="Cost of naming a detection far HIP, KNEE, ANKLE or TOE: lateral markers face "
+        "away from the camera on the far side, hidden by their own segment",
+        source="not in the paper: never visible inside the simulator's passes; truth harness "
+        "0.983 -> 1.000 of frames correct (docs/labelling.md)",
+    )
+    far_alone_cost: float = _param(
+        6.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        ge=0,
+        meaning="Cost of naming far the lone detection of the SHO, HIP or KNEE band (the near "
+        "ones are seen in nearly every frame)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    upper_along_mm: float = _param(
+        350.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A SHO or HIP candidate lies at most this far from the trunk along the line",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    knee_along_mm: float = _param(
+        700.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A KNEE candidate lies at most this far from the trunk along the line",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    foot_along_mm: float = _param(
+        1000.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A foot candidate lies at most this far from the trunk along the line",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    foot_rise_mm: float = _param(
+        300.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A foot marker higher than this above its standing height costs foot_order_cost "
+        "(swing clearance is lower)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    ankle_sink_mm: float = _param(
+        25.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="An ANKLE lower than this below its standing height costs foot_order_cost (it "
+        "never goes lower; the heel dips ~15 mm at heel strike)",
+        source="not in the paper: truth detections with the far foot reduced to its heel, 48 % -> "
+        "2.5 % of heel frames named ANKLE (docs/labelling.md)",
+    )
+    moving_share: float = _param(
+        0.3,
+        symbol="-",
+        unit="-",
+        algorithm="5",
+        gt=0,
+        lt=1,
+        meaning="A frame is walking when the trunk moves faster than this share of its "
+        "90th-percentile speed (and 150 mm/s)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    min_pass_s: float = _param(
+        1.0,
+        symbol="-",
+        unit="s",
+        algorithm="5",
+        gt=0,
+        meaning="Shortest run of walking frames in one direction that is a pass; also the fewest "
+        "frames (as time) a walk-measured lateral offset needs",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    sway_s: float = _param(
+        0.3,
+        symbol="-",
+        unit="s",
+        algorithm="5",
+        gt=0,
+        meaning="Window of the running median by which the mid-plane follows the trunk's sway "
+        "(SHO, HIP, KNEE)",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    rotation_mm: float = _param(
+        20.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="The trunk has turned once the near shoulder's depth has changed by this much",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    shoulder_lost_mm: float = _param(
+        150.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A jump of the near shoulder's depth of this much is the shoulder lost (the far "
+        "one is ~450 mm behind), not a rotation",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
+    closing_step_s: float = _param(
+        0.6,
+        symbol="-",
+        unit="s",
+        algorithm="5",
+        gt=0,
+        meaning="After a pass (or before the next) the facing is kept this long through a lost "
+        "near shoulder: the closing (opening) step",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+    )
 
 
 class PipelineParams(_Frozen):

@@ -8,6 +8,7 @@ from telegait.gait.labelling_eval import score_labels, truth_detections
 from telegait.gait.labelling_offline import label_walk
 from telegait.gait.model import MARKER_NAMES, Ground, build_subject_model, label_static_frame
 from telegait.gait.tracklets import link_tracklets
+from telegait.params import LabellingParams
 from telegait.simulate import GaitConfig, SessionConfig, simulate_session
 
 
@@ -24,9 +25,9 @@ def test_tracklets_follow_moving_markers_and_cut_where_two_meet():
             assert same or not swapped
 
 
-def _label_walk(config, seed=0, lateral_bias_mm=0.0):
+def _label_walk(config, seed=0, lateral_bias_mm=0.0, params=None):
     """Truth-derived detections of a session, its static-trial model (lateral offsets moved
-    out by ``lateral_bias_mm``) and the walk's labels."""
+    out by ``lateral_bias_mm``) and the walk's labels (``params``: LabellingParams)."""
     sim = simulate_session(config)
     tr = sim.truth
     ground = Ground(
@@ -45,9 +46,26 @@ def _label_walk(config, seed=0, lateral_bias_mm=0.0):
         det.t_s[n_static:],
         model,
         ground,
+        params,
         first_direction=1 if np.cos(start.facing) > 0 else -1,
     )
     return sim, ground, det, model, start, walk, n_static
+
+
+def test_the_labelling_costs_are_its_parameters():
+    # Table I's group decides, not constants in the module: with candidates allowed only
+    # 1 mm from the trunk along the line, few are labelled (the trunk's position is the median
+    # of its detections' along-line positions: one of them lies on it); with a pass needing
+    # longer than the whole walk, no frame is walking and none is labelled.
+    config = SessionConfig(seed=1, n_passes=1, static_s=1.5)
+    walk = _label_walk(config)[5]
+    near = LabellingParams(upper_along_mm=1.0, knee_along_mm=1.0, foot_along_mm=1.0)
+    close = _label_walk(config, params=near)[5]
+    never = _label_walk(config, params=LabellingParams(min_pass_s=60.0))[5]
+    n = (walk.index >= 0).sum()
+    assert n > 0.5 * walk.index.size  # most labels in most frames
+    assert (close.index >= 0).sum() < 0.25 * n
+    assert (never.index >= 0).sum() == 0 and not never.direction.any()
 
 
 def _label_session(config, seed=0):
@@ -214,10 +232,12 @@ def test_a_lost_near_shoulder_is_not_a_turn():
     # on a rendered 1.3 m/s walk the labels ended 0.55 s before each pass did.
     from telegait.gait.labelling_offline import _rotated
 
-    assert _rotated(30.0, 0.1)  # the shoulder turning away
-    assert not _rotated(10.0, 2.0)  # sway
-    assert not _rotated(470.0, 0.3)  # the near shoulder lost
-    assert _rotated(470.0, 0.9)  # ... for longer than a closing step
+    p = LabellingParams()
+    assert _rotated(30.0, 0.1, p)  # the shoulder turning away
+    assert not _rotated(10.0, 2.0, p)  # sway
+    assert not _rotated(470.0, 0.3, p)  # the near shoulder lost
+    assert _rotated(470.0, 0.9, p)  # ... for longer than a closing step
+    assert not _rotated(470.0, 0.9, p.model_copy(update={"closing_step_s": 1.0}))
 
 
 def test_mid_plane_is_a_line_per_pass_that_the_turns_do_not_pull():

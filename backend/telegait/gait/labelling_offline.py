@@ -48,38 +48,12 @@ _FOOT = ("ANKLE", "HEEL", "TOE")
 _FOOT_PAIRS = (("ANKLE", "HEEL"), ("ANKLE", "TOE"), ("HEEL", "TOE"))
 # Along the direction of progression: HEEL behind ANKLE behind TOE (foot pitch -60..+30 deg).
 _ORDER_UNUSED = (("HEEL", "ANKLE"), ("ANKLE", "TOE"), ("HEEL", "TOE"))
-_NONE_COST = 9.0  # a detection left unlabelled (false blob)
-_SIDE_SD_TRACK_MM = 35.0  # side evidence from a tracklet's median depth
-_SIDE_SD_FRAME_MM = 70.0  # ... from one frame's depth
-_SIDE_CAP = 16.0
-_FAR_NEAR_CAP = 4.0
-_NEAR_FAR_CAP = 8.0  # below _NONE_COST: such a marker is labelled rather than dropped
-_PAIR_SD_MM = 15.0
-_ORDER_MARGIN_MM = 15.0
-_ORDER_COST = 20.0
-_SHORT_TRACK_COST = 2.0  # a one-frame tracklet (false blobs are)
-_UPPER_SHORT = 5.0  # x that for SHO/HIP/KNEE, which are always tracked
-_PRIOR_COST = 8.0
-# A lateral marker (protocol direction "lateral": HIP, KNEE, ANKLE, TOE) faces outward: on the
-# far side it faces away from the camera, hidden by its own segment (never seen inside the
-# simulator's passes; the far HEEL and SHO are). Naming a detection so costs this much.
-_FAR_LATERAL_COST = 6.0
-# The near SHO, HIP and KNEE are seen in nearly every frame, the far ones past them: a band's
-# lone detection named far costs this much (a near marker read on a wrong layer looked far).
-_FAR_ALONE_COST = 6.0
+# The costs, distances and times of the labelling are LabellingParams (Table I's group).
+# Lateral markers (protocol direction "lateral": HIP, KNEE, ANKLE, TOE) face outward: on the
+# far side they face away from the camera (LabellingParams.far_lateral_cost).
 _LATERAL = frozenset(
     m.name[2:] for m in load_protocol("sagittal-12").markers if m.direction == "lateral"
 )
-_UPPER_ALONG_MM = {"SHO": 350.0, "HIP": 350.0, "KNEE": 700.0}
-_FOOT_ALONG_MM = 1000.0
-_FOOT_RISE_MM = 300.0  # above the standing height, swing
-_ANKLE_SINK_MM = 25.0  # below its standing height
-_MOVING_FRAC = 0.3
-_MIN_RUN_S = 1.0
-_SWAY_S = 0.3  # the body's sway followed by the mid-plane (a running median's window)
-_ROTATION_MM = 20.0
-_LOST_MM = 150.0
-_CLOSING_S = 0.6
 
 
 @dataclass(frozen=True)
@@ -295,7 +269,7 @@ def label_walk(
         sho = fr.valid & (h > thr_sho)
         hip = up & ~sho
         knee = fr.valid & (h > thr_knee) & (h <= thr_hip)
-        knee &= np.abs(fr.adh[:, 0] - trunk_a[i]) < _UPPER_ALONG_MM["KNEE"]
+        knee &= np.abs(fr.adh[:, 0] - trunk_a[i]) < params.knee_along_mm
         est = []
         for base, band in (("SHO", sho), ("HIP", hip), ("KNEE", knee)):
             if band.any():
@@ -307,10 +281,10 @@ def label_walk(
         mid_raw[i] = np.median(est)
     a_s = uniform_filter1d(_fill(trunk_a, 0.0), 9, mode="nearest")
     v = np.gradient(a_s, t_s) if n_f > 1 else np.zeros(n_f)
-    direction, core = _directions(v, near_sho, t_s, first_direction)
+    direction, core = _directions(v, near_sho, t_s, first_direction, params)
     mid_raw[direction == 0] = np.nan  # turning: the near shoulder is not on its plane
     rate_hz = (n_f - 1) / (t_s[-1] - t_s[0]) if n_f > 1 and t_s[-1] > t_s[0] else 0.0
-    sway_frames = 2 * round(_SWAY_S * rate_hz / 2) + 1
+    sway_frames = 2 * round(params.sway_s * rate_hz / 2) + 1
     line_d, sway = _mid_plane(mid_raw, a_s, direction, sway_frames, d_ref)
     mid_d = line_d + sway
     # The static stand is short and its depths can be off (the hanging arm, a shoulder marker
@@ -319,7 +293,7 @@ def label_walk(
     lateral = dict(lateral)
     for base, d in near_upper.items():
         rel = (d - mid_d)[(direction != 0) & np.isfinite(d)]
-        if len(rel) and len(rel) >= _MIN_RUN_S * rate_hz:
+        if len(rel) and len(rel) >= params.min_pass_s * rate_hz:
             lateral[base] = float(-np.median(rel))
     model = model.model_copy(update={"lateral_offset_mm": lateral})
 
@@ -335,7 +309,7 @@ def label_walk(
             for k in np.flatnonzero(fr.valid):
                 rel.setdefault(int(tracks[i][k]), []).append(fr.depth[k] - mid_d[i])
         track_rel = {t: (float(np.median(r)), len(r)) for t, r in rel.items()}
-        solver = _FrameSolver(model, ground, sign, near, (thr_sho, thr_hip, thr_knee))
+        solver = _FrameSolver(model, ground, sign, near, (thr_sho, thr_hip, thr_knee), params)
         prior: dict[int, tuple[str, float]] = {}
         core_votes: dict[int, dict[str, int]] = {}
         core_label: dict[int, str] = {}
@@ -373,11 +347,11 @@ def label_walk(
                 for t, tv in votes.items():
                     name, c = max(tv.items(), key=lambda x: x[1])
                     n = track_rel.get(t, (0.0, 1))[1]
-                    w = _PRIOR_COST * (c / n) * min(1.0, (n - 1) / 4.0)
+                    w = params.tracklet_vote_cost * (c / n) * min(1.0, (n - 1) / 4.0)
                     if w > 0:
                         prior[t] = (name, w)
     mid_d, lateral = _recentre(frames, index, np.where(core, direction, 0), mid_d, lateral, ground,
-                               max(3, round(_MIN_RUN_S * rate_hz)))  # fmt: skip
+                               max(3, round(params.min_pass_s * rate_hz)))  # fmt: skip
     return WalkLabels(index, direction, tracks, mid_d, lateral, sway)
 
 
@@ -456,6 +430,7 @@ def _directions(
     near_sho: NDArray[np.float64],
     t_s: NDArray[np.float64],
     first_direction: int | None,
+    params: LabellingParams,
 ) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
     """Walking direction of each frame (0 = turning) and which frames are walking.
 
@@ -468,7 +443,7 @@ def _directions(
     if n_f < 2:
         return out, core
     top = float(np.percentile(np.abs(v), 90))
-    moving = np.abs(v) > max(_MOVING_FRAC * top, 150.0)
+    moving = np.abs(v) > max(params.moving_share * top, 150.0)
     runs = []
     for sgn in (1, -1):
         runs += [(a, b, sgn) for a, b in _runs(moving & (np.sign(v) == sgn))]
@@ -485,7 +460,7 @@ def _directions(
             joined.append([a, b, sgn])
     merged: list[list[int]] = []
     for a, b, sgn in joined:
-        if t_s[b - 1] - t_s[a] < _MIN_RUN_S:
+        if t_s[b - 1] - t_s[a] < params.min_pass_s:
             continue
         if merged and merged[-1][2] == sgn:
             merged[-1][1] = b
@@ -503,12 +478,14 @@ def _directions(
         hi = merged[j + 1][0] if j + 1 < len(merged) else n_f
         ref_end = np.nanmedian(near_sho[max(a, b - 10) : b]) if b > a else near_sho[0]
         f = b
-        while f < hi and not _rotated(near_sho[f] - ref_end, t_s[f] - t_s[max(b - 1, 0)]):
+        while f < hi and not _rotated(near_sho[f] - ref_end, t_s[f] - t_s[max(b - 1, 0)], params):
             claim[f, 0] = sgn
             f += 1
         ref_start = np.nanmedian(near_sho[a : min(b, a + 10)]) if b > a else near_sho[0]
         f = a - 1
-        while f >= lo and not _rotated(near_sho[f] - ref_start, t_s[min(a, n_f - 1)] - t_s[f]):
+        while f >= lo and not _rotated(
+            near_sho[f] - ref_start, t_s[min(a, n_f - 1)] - t_s[f], params
+        ):
             claim[f, 1] = sgn
             f -= 1
     for f in range(n_f):
@@ -516,27 +493,30 @@ def _directions(
         if len(c) == 1:
             out[f] = c.pop()
     # Frames both neighbouring passes claim (no rotation seen between them): the closing step
-    # of the pass before (up to _CLOSING_S), else the first step of the next (as long).
+    # of the pass before (up to closing_step_s), else the first step of the next (as long).
     for (_, b, sgn), (a2, _, sgn2) in pairwise(merged):
         if b == 0 or a2 >= n_f:
             continue
         both = (claim[b:a2, 0] == sgn) & (claim[b:a2, 1] == sgn2) & (out[b:a2] == 0)
         f = b + np.flatnonzero(both)
-        closing = t_s[f] - t_s[b - 1] <= _CLOSING_S
-        opening = t_s[a2] - t_s[f] <= _CLOSING_S
+        closing = t_s[f] - t_s[b - 1] <= params.closing_step_s
+        opening = t_s[a2] - t_s[f] <= params.closing_step_s
         out[f] = np.where(closing, sgn, np.where(opening, sgn2, 0))
     return out, core & (out != 0)
 
 
-def _rotated(change_mm: float, after_s: float) -> bool:
-    """Whether the trunk has turned: the near shoulder's depth changed by >= _ROTATION_MM.
+def _rotated(change_mm: float, after_s: float, params: LabellingParams) -> bool:
+    """Whether the trunk has turned: the near shoulder's depth changed by >= ``rotation_mm``.
 
-    A jump of >= _LOST_MM is the near shoulder lost (the far one is then the nearest, ~450 mm
-    behind), not a rotation, which passes through the values between: the facing is kept for
-    up to _CLOSING_S (the closing step after a pass, the first step of the next).
+    A jump of >= ``shoulder_lost_mm`` is the near shoulder lost (the far one is then the
+    nearest, ~450 mm behind), not a rotation, which passes through the values between: the
+    facing is kept for up to ``closing_step_s`` (the closing step after a pass, the first
+    step of the next).
     """
     d = abs(change_mm)
-    return bool(d >= _ROTATION_MM and (d < _LOST_MM or after_s > _CLOSING_S))
+    return bool(
+        d >= params.rotation_mm and (d < params.shoulder_lost_mm or after_s > params.closing_step_s)
+    )
 
 
 _BASE_ORDERS = list(permutations(range(3)))
@@ -554,6 +534,7 @@ def _foot_subsets(k: int) -> tuple[list[tuple[int, ...]], NDArray[np.int64]]:
 @cache
 def _foot_assignments(
     k: int,
+    none_cost: float,
 ) -> tuple[list[tuple[tuple[int, ...], tuple[int, ...]]], NDArray[np.float64], NDArray[np.int64]]:
     """Each assignment of ``k`` foot candidates to no label, the near or the far foot, at most
     three per foot, in ``product`` order (the solver keeps the first of equal costs).
@@ -561,21 +542,21 @@ def _foot_assignments(
     Returns
     -------
     feet : list of A (near candidates, far candidates)
-    none_cost : ndarray of shape (A,)
-        ``_NONE_COST`` times the number left unlabelled.
+    costs : ndarray of shape (A,)
+        ``none_cost`` times the number left unlabelled.
     sets : ndarray of shape (A, 2), int
         The near and the far set's index in :func:`_foot_subsets`.
     """
     position = {js: i for i, js in enumerate(_foot_subsets(k)[0])}
-    feet, none_cost, sets = [], [], []
+    feet, costs, sets = [], [], []
     for a in product((0, 1, 2), repeat=k):
         if a.count(1) <= 3 and a.count(2) <= 3:
             jn = tuple(j for j in range(k) if a[j] == 1)
             jf = tuple(j for j in range(k) if a[j] == 2)
             feet.append((jn, jf))
-            none_cost.append(_NONE_COST * a.count(0))
+            costs.append(none_cost * a.count(0))
             sets.append((position[jn], position[jf]))
-    return feet, np.array(none_cost), np.array(sets, np.int64).reshape(-1, 2)
+    return feet, np.array(costs), np.array(sets, np.int64).reshape(-1, 2)
 
 
 def _foot_pair_terms(pair: NDArray[np.float64]) -> list[NDArray[np.float64]]:
@@ -641,8 +622,10 @@ class _FrameSolver:
         sign: int,
         near: str,
         thresholds: tuple[float, float, float],
+        params: LabellingParams,
     ) -> None:
         self.model = model
+        self.params = params
         self.ground = ground
         self.sign = sign
         self.near = near
@@ -658,12 +641,12 @@ class _FrameSolver:
         if not is_near and r < e:
             # A far-side marker seen past the near body takes the nearer surface's depth
             # (Alg. 3), up to the whole body width: nearer than its plane is weak evidence.
-            return min(c, _FAR_NEAR_CAP)
+            return min(c, self.params.far_near_cap)
         if is_near and r > e:
             # A near marker on the silhouette (SHO on top of the shoulder) can be read on the
             # layer behind it: farther than its plane is weaker evidence than nearer.
-            return min(c, _NEAR_FAR_CAP)
-        return min(c, _SIDE_CAP)
+            return min(c, self.params.near_far_cap)
+        return min(c, self.params.side_cap)
 
     def _foot_geometry(
         self, fr: _Frame, cands: list[int], mid_d: float
@@ -681,12 +664,14 @@ class _FrameSolver:
         ph = h0[:, None, None] * scale + g.floor_offset_mm
         pd = np.broadcast_to(plane[None], scale.shape)
         pts = np.stack([pa, pd, ph], axis=-1)  # (K, 2, 3, 3)
+        p = self.params
         unary = np.zeros((len(kc), 2, 3))
         standing = np.array([self.model.marker_height_mm[b] for b in _FOOT])
-        unary += np.where(ph > (standing + _FOOT_RISE_MM)[None, None, :], _ORDER_COST, 0.0)
+        unary += np.where(ph > (standing + p.foot_rise_mm)[None, None, :], p.foot_order_cost, 0.0)
         # The ankle never goes below its standing height (the heel dips ~15 mm at heel
         # strike): a lone far-foot marker at heel height is not the ANKLE.
-        unary[:, :, 0] += np.where(ph[:, :, 0] < standing[0] - _ANKLE_SINK_MM, _ORDER_COST, 0.0)
+        sunk = ph[:, :, 0] < standing[0] - p.ankle_sink_mm
+        unary[:, :, 0] += np.where(sunk, p.foot_order_cost, 0.0)
         seg = np.zeros((3, 3))
         for i in range(3):
             for j in range(3):
@@ -694,17 +679,17 @@ class _FrameSolver:
                     seg[i, j] = self.model.segment(_FOOT[i], _FOOT[j])
         # Pair costs of every (detection, base) pair on each side's planes, (2, K, 3, K, 3):
         # the rigid foot's distances and the order along the progression, HEEL (1) < ANKLE (0)
-        # < TOE (2) (an ``ahead`` of the higher-ranked base below -margin costs _ORDER_COST).
+        # < TOE (2) (an ``ahead`` of the higher-ranked base below -margin costs the order cost).
         p_s = pts.transpose(1, 0, 2, 3)  # (2, K, 3, 3)
         diff = p_s[:, :, :, None, None, :] - p_s[:, None, None, :, :, :]  # (2, K, 3, K, 3, 3)
         dist = np.sqrt(np.sum(diff**2, axis=-1))
-        pair = ((dist - seg[None, None, :, None, :]) / _PAIR_SD_MM) ** 2
+        pair = ((dist - seg[None, None, :, None, :]) / p.foot_pair_sd_mm) ** 2
         rank = np.array([1, 0, 2])
         along = p_s[..., 0]  # (2, K, 3)
         ahead = self.sign * (along[:, None, None, :, :] - along[:, :, :, None, None])
         later = rank[None, None, :, None, None] < rank[None, None, None, None, :]
         ahead = np.where(later, ahead, -ahead)  # y ahead of x when y ranks higher
-        pair += np.where(ahead < -_ORDER_MARGIN_MM, _ORDER_COST, 0.0)
+        pair += np.where(ahead < -p.foot_order_margin_mm, p.foot_order_cost, 0.0)
         return unary, _foot_pair_terms(pair)
 
     def solve(
@@ -719,6 +704,7 @@ class _FrameSolver:
         out: dict[str, int] = {}
         if not fr.valid.any() or not np.isfinite(trunk_a):
             return out
+        p = self.params
         h = fr.adh[:, 2]
         along = fr.adh[:, 0]
 
@@ -726,15 +712,16 @@ class _FrameSolver:
             t = int(tids[k])
             r, n = track_rel.get(t, (fr.depth[k] - mid_d, 1))
             if n >= 3:
-                return r, _SIDE_SD_TRACK_MM, 0.0
-            return fr.depth[k] - mid_d, _SIDE_SD_FRAME_MM, _SHORT_TRACK_COST * (n == 1)
+                return r, p.side_sd_track_mm, 0.0
+            return fr.depth[k] - mid_d, p.side_sd_frame_mm, p.short_track_cost * (n == 1)
 
         def prior_cost(k: int, name: str) -> float:
-            p = prior.get(int(tids[k]))
-            return p[1] if p is not None and p[0] != name else 0.0
+            voted = prior.get(int(tids[k]))
+            return voted[1] if voted is not None and voted[0] != name else 0.0
 
         ev = {int(k): evidence(int(k)) for k in np.flatnonzero(fr.valid)}
         # Upper bands: at most one detection per side.
+        along_mm = {"SHO": p.upper_along_mm, "HIP": p.upper_along_mm, "KNEE": p.knee_along_mm}
         for base in _UPPER:
             if base == "SHO":
                 band = h > self.thr_sho
@@ -745,23 +732,23 @@ class _FrameSolver:
             cands = [
                 int(k)
                 for k in np.flatnonzero(fr.valid & band)
-                if abs(along[k] - trunk_a) < _UPPER_ALONG_MM[base]
+                if abs(along[k] - trunk_a) < along_mm[base]
             ]
-            best, best_c = (None, None), len(cands) * _NONE_COST
+            best, best_c = (None, None), len(cands) * p.none_cost
             for kn in [None, *cands]:
                 for kf in [None, *cands]:
                     if kn is not None and kn == kf:
                         continue
-                    c = _NONE_COST * (len(cands) - (kn is not None) - (kf is not None))
+                    c = p.none_cost * (len(cands) - (kn is not None) - (kf is not None))
                     if kn is None and kf is not None:
-                        c += _FAR_ALONE_COST
+                        c += p.far_alone_cost
                     for k, is_near in ((kn, True), (kf, False)):
                         if k is None:
                             continue
                         r, sd, short = ev[k]
                         side = self.near if is_near else self.far
-                        c += self._side_cost(r, sd, base, is_near) + _UPPER_SHORT * short
-                        c += 0.0 if is_near or base not in _LATERAL else _FAR_LATERAL_COST
+                        c += self._side_cost(r, sd, base, is_near) + p.upper_short_factor * short
+                        c += 0.0 if is_near or base not in _LATERAL else p.far_lateral_cost
                         c += prior_cost(k, f"{side}_{base}")
                     if c < best_c:
                         best, best_c = (kn, kf), c
@@ -772,7 +759,7 @@ class _FrameSolver:
         cands = [
             int(k)
             for k in np.flatnonzero(fr.valid & (h <= self.thr_knee))
-            if abs(along[k] - trunk_a) < _FOOT_ALONG_MM
+            if abs(along[k] - trunk_a) < p.foot_along_mm
         ]
         if not cands:
             return out
@@ -792,9 +779,9 @@ class _FrameSolver:
             ]
             for k in cands
         ]
-        unary[:, 1] += [_FAR_LATERAL_COST if b in _LATERAL else 0.0 for b in _FOOT]
+        unary[:, 1] += [p.far_lateral_cost if b in _LATERAL else 0.0 for b in _FOOT]
         least, best = _best_foot_bases(unary.transpose(1, 0, 2), pair_terms)
-        feet, none_cost, sets = _foot_assignments(len(cands))
+        feet, none_cost, sets = _foot_assignments(len(cands), p.none_cost)
         # The first assignment of least cost, summed as (unlabelled + near) + far. (All costs
         # are >= 0: this is the choice the sequential search with pruning made.)
         total = none_cost + least[0, sets[:, 0]] + least[1, sets[:, 1]]
