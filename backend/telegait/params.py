@@ -738,6 +738,106 @@ class EventParams(_Frozen):
         "marker and the forefoot rocker within about 60 mm of a TOE marker on the 5th "
         "metatarsal head (simulated walks: 25-55 mm and 15-35 mm); half a foot is a wide margin",
     )
+    boundary_window_s: float = _param(
+        0.25,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="Samples within this of an Alg. 6 plateau boundary are fitted by the breakpoint "
+        "regressions (event_method alg6_contact, alg6_foot)",
+        source="not in the paper: about a third of a stance at 1 m/s",
+    )
+    heel_rise_mm: float = _param(
+        8.0,
+        symbol="-",
+        unit="mm",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="First guess of heel rise (rigid-foot model): the HEEL marker first rises this "
+        "much above its foot-flat level (150-300 ms after the strike)",
+        source="not in the paper: above the 2 mm marker noise, below the heel's rise in the first "
+        "50 ms",
+    )
+    toe_lift_speed_mm_s: float = _param(
+        300.0,
+        symbol="-",
+        unit="mm/s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="First guess of toe off after a heel rise: the TOE marker (or forefoot point) "
+        "first moves faster than this",
+        source="not in the paper: the forefoot barely moves while the foot rolls about it, the "
+        "swing foot moves at 1-4 m/s",
+    )
+    kink_swing_s: float = _param(
+        0.08,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="Rocker-point kink fit on the 100 Hz curve: swing-side window",
+        source="not in the paper: docs/gait.md (issue #4 pass 4)",
+    )
+    kink_stance_s: float = _param(
+        0.12,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="Rocker-point kink fit on the 100 Hz curve: stance-side window",
+        source="not in the paper: docs/gait.md (issue #4 pass 4)",
+    )
+    kink_degree: int = _param(
+        2,
+        symbol="-",
+        unit="-",
+        algorithm="6 (refinement)",
+        ge=1,
+        le=3,
+        meaning="Rocker-point kink fit on the 100 Hz curve: polynomial degree of the swing side",
+        source="not in the paper: docs/gait.md (issue #4 pass 4)",
+    )
+    kink_max_shift_s: float = _param(
+        0.1,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="A kink refinement that moves an event by more than this is discarded",
+        source="not in the paper: docs/gait.md (issue #4 pass 4)",
+    )
+    sample_kink_swing_s: float = _param(
+        0.3,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="Toe off re-timed on the measured (30 fps) samples: swing-side window (4+ samples "
+        "per side)",
+        source="not in the paper: docs/gait.md (issue #4 pass 5): exact without noise, where the "
+        "resampled fit is off by up to 8 ms",
+    )
+    sample_kink_stance_s: float = _param(
+        0.3,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="Toe off re-timed on the measured samples: stance-side window",
+        source="not in the paper: docs/gait.md (issue #4 pass 5)",
+    )
+    sample_kink_degree: int = _param(
+        3,
+        symbol="-",
+        unit="-",
+        algorithm="6 (refinement)",
+        ge=1,
+        le=3,
+        meaning="Toe off re-timed on the measured samples: polynomial degree of the swing side "
+        "(the toe's lift is s(1-s)(3-2s)-like)",
+        source="not in the paper: docs/gait.md (issue #4 pass 5)",
+    )
 
 
 class GaitParams(_Frozen):

@@ -48,6 +48,27 @@ def test_plateaus_of_a_heel_curve_with_known_contacts(params):
     assert np.allclose(ev.toe_off_s, [0.8, 1.9], atol=0.006)
 
 
+def test_the_breakpoint_window_is_a_parameter():
+    # The heel curve above sampled at 30 fps: the breakpoint regression uses the samples within
+    # boundary_window_s of each boundary; with 30 ms it has fewer than six and the events are
+    # Alg. 6's level crossings (within a frame), not the regression's.
+    t = np.arange(0, 3, 1 / 30)
+    h = np.zeros_like(t)
+    for a, b in ((0.8, 1.3), (1.9, 2.4)):
+        s = (t - a) / (b - a)
+        inside = (s > 0) & (s < 1)
+        h[inside] = 600 * s[inside] * (1 - s[inside])
+    h[t < 0.2] = 600 * (0.2 - t[t < 0.2])
+    narrow = TABLE_I.model_copy(update={"boundary_window_s": 0.03})
+    kw = dict(method="alg6_contact", contact_band_mm=30)
+    wide = detect_events(t, h, h, TABLE_I, **kw)
+    short = detect_events(t, h, h, narrow, **kw)
+    level = detect_events(t, h, h, TABLE_I, method="alg6", contact_band_mm=30)
+    np.testing.assert_allclose(short.heel_strike_s, level.heel_strike_s)
+    np.testing.assert_allclose(short.toe_off_s, level.toe_off_s)
+    assert not np.allclose(wide.heel_strike_s, level.heel_strike_s)
+
+
 def test_plateau_next_to_an_unfilled_gap_gives_no_event():
     t = np.arange(0, 2, 0.01)
     h = np.where((t > 0.5) & (t < 1.0), 100.0, 0.0)

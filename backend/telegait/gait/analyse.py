@@ -521,7 +521,7 @@ def _foot_events(
             )
             for s in SIDES
         }
-    return rocker_events(tr.t_s, coarse, heel_pt, toe_pt, marker, raw_toe).events
+    return rocker_events(tr.t_s, coarse, heel_pt, toe_pt, marker, raw_toe, params.events).events
 
 
 def _marker_fallback(

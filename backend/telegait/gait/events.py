@@ -46,10 +46,8 @@ from scipy.optimize import nnls
 
 from telegait.params import EventParams
 
-_WINDOW_S = 0.25
-_RISE_MM = 8.0
-_TOE_SPEED_MM_S = 300.0
 METHODS = ("alg6", "alg6_contact", "alg6_foot")
+_DEFAULT = EventParams()  # the defaults of the public functions' keyword arguments
 
 
 @dataclass(frozen=True)
@@ -443,7 +441,7 @@ def fit_foot_model(
         )
         ps = [p for p in find_plateaus(heel_h, params) if p.start_locked and p.stop_locked]
         hs = [float(t_s[p.start]) for p in ps]
-        rise, to = _initial_rise_and_toe_off(t_s, heel_h, toe, hs)
+        rise, to = _initial_rise_and_toe_off(t_s, heel_h, toe, hs, params)
         data.append([heel, e1, e2, heel_h, e1_h, e2_h, hs, rise, to])
     marker_len = [np.nanmedian(np.linalg.norm(f[1] - f[0], axis=1)) for f in feet]
     heel_marker = (0.0, 0.0)
@@ -481,12 +479,14 @@ def _initial_rise_and_toe_off(
     heel_h: NDArray[np.float64],
     toe_xyz: NDArray[np.float64],
     hs: list[float],
+    params: EventParams,
 ) -> tuple[list[float], list[float]]:
     """First guesses of heel rise and toe off after each heel strike, from the markers.
 
-    Heel rise: the heel marker first rises ``_RISE_MM`` above its level 150-300 ms after the
-    strike (foot flat). Toe off: the TOE marker's speed first exceeds ``_TOE_SPEED_MM_S`` after
-    heel rise (it barely moves while the foot rolls about the forefoot), else heel rise + 80 ms.
+    Heel rise: the heel marker first rises ``params.heel_rise_mm`` above its level 150-300 ms
+    after the strike (foot flat). Toe off: the TOE marker's speed first exceeds
+    ``params.toe_lift_speed_mm_s`` after heel rise (it barely moves while the foot rolls about
+    the forefoot), else heel rise + 80 ms.
     """
     speed = np.linalg.norm(np.gradient(toe_xyz, t_s, axis=0), axis=1)
     rise, to = [], []
@@ -497,9 +497,9 @@ def _initial_rise_and_toe_off(
             to.append(h + 0.38)
             continue
         level = float(np.median(heel_h[flat]))
-        up = np.flatnonzero((t_s > h + 0.15) & (heel_h > level + _RISE_MM))
+        up = np.flatnonzero((t_s > h + 0.15) & (heel_h > level + params.heel_rise_mm))
         r = float(t_s[up[0]]) if up.size else h + 0.3
-        fast = np.flatnonzero((t_s > r) & (speed > _TOE_SPEED_MM_S))
+        fast = np.flatnonzero((t_s > r) & (speed > params.toe_lift_speed_mm_s))
         rise.append(r)
         to.append(float(t_s[fast[0]]) if fast.size and t_s[fast[0]] < r + 0.6 else r + 0.08)
     return rise, to
@@ -620,7 +620,12 @@ def _crossing_s(
 
 
 def _contact_s(
-    t_s: NDArray[np.float64], h: NDArray[np.float64], plateau: Plateau, side: str, band_mm: float
+    t_s: NDArray[np.float64],
+    h: NDArray[np.float64],
+    plateau: Plateau,
+    side: str,
+    band_mm: float,
+    window_s: float,
 ) -> float | None:
     """Floor contact (``side="start"``) or lift-off (``"stop"``) by breakpoint regression.
 
@@ -629,7 +634,7 @@ def _contact_s(
     the time inside it, both zero beyond the breakpoint ``t0``; ``a, c >= 0`` (the marker comes
     down to, or goes up from, the floor), ``b`` free (the marker may rise or sink slightly while
     the foot rolls). ``t0`` minimises the squared residual on a 1 ms grid. The window spans
-    ``_WINDOW_S`` either side of the boundary, keeping samples below ``band_mm`` above the
+    ``window_s`` either side of the boundary, keeping samples below ``band_mm`` above the
     plateau's floor level on the swing side.
     """
     inner = h[plateau.start : plateau.stop]
@@ -638,9 +643,9 @@ def _contact_s(
     tb = t_s[b_idx]
     mid_s = 0.5 * (t_s[plateau.start] + t_s[plateau.stop - 1])
     if side == "start":
-        lo, hi = tb - _WINDOW_S, min(tb + _WINDOW_S, mid_s)
+        lo, hi = tb - window_s, min(tb + window_s, mid_s)
     else:
-        lo, hi = max(tb - _WINDOW_S, mid_s), tb + _WINDOW_S
+        lo, hi = max(tb - window_s, mid_s), tb + window_s
     sel = (t_s >= lo) & (t_s <= hi) & np.isfinite(h)
     swing_side = (t_s < tb) if side == "start" else (t_s > tb)
     sel &= ~swing_side | (h - floor <= band_mm)
@@ -662,13 +667,18 @@ def _contact_s(
 
 
 def _kink_s(
-    t_s: NDArray[np.float64], h: NDArray[np.float64], plateau: Plateau, side: str, band_mm: float
+    t_s: NDArray[np.float64],
+    h: NDArray[np.float64],
+    plateau: Plateau,
+    side: str,
+    band_mm: float,
+    window_s: float,
 ) -> float | None:
     """Floor contact (``side="start"``) or lift-off (``"stop"``) of a point that is still in stance.
 
     The stance level ``L`` is the median over the 150 ms of the plateau next to the boundary; the
     height is modelled as ``L`` inside the contact and ``L + c s + a s**2`` outside it (``s`` the
-    time from the breakpoint, ``a, c >= 0``), fitted to the samples within ``_WINDOW_S`` of the
+    time from the breakpoint, ``a, c >= 0``), fitted to the samples within ``window_s`` of the
     boundary and at most ``band_mm`` above ``L``. The breakpoint minimising the squared residual
     (1 ms grid, within 100 ms of the boundary) is the event.
     """
@@ -678,7 +688,7 @@ def _kink_s(
     if np.count_nonzero(near) < 3:
         return None
     level = float(np.median(h[near]))
-    sel = np.isfinite(h) & (np.abs(t_s - tb) <= _WINDOW_S) & (h - level <= band_mm)
+    sel = np.isfinite(h) & (np.abs(t_s - tb) <= window_s) & (h - level <= band_mm)
     idx = np.flatnonzero(sel)
     if idx.size < 6:
         return None
@@ -749,6 +759,7 @@ def plateau_event_s(
     method: str,
     level_resolution: float,
     contact_band_mm: float,
+    window_s: float = _DEFAULT.boundary_window_s,
 ) -> float:
     """Sub-frame time of a plateau boundary (``side`` = "start" or "stop"), s.
 
@@ -764,7 +775,7 @@ def plateau_event_s(
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method != "alg6":
         fit = _contact_s if method == "alg6_contact" else _kink_s
-        t = fit(t_s, height_mm, plateau, side, contact_band_mm)
+        t = fit(t_s, height_mm, plateau, side, contact_band_mm, window_s)
         if t is not None:
             return t
     valid = np.isfinite(height_mm)
@@ -850,7 +861,10 @@ def detect_events(
             f"got {heel.shape} and {toe.shape}"
         )
     kw = dict(
-        method=method, level_resolution=params.level_resolution, contact_band_mm=contact_band_mm
+        method=method,
+        level_resolution=params.level_resolution,
+        contact_band_mm=contact_band_mm,
+        window_s=params.boundary_window_s,
     )
     heel_plateaus = [p for p in find_plateaus(heel, params) if p.start_locked]
     hs = [plateau_event_s(t_s, heel, p, "start", **kw) for p in heel_plateaus]
@@ -871,9 +885,7 @@ def detect_events(
     )
 
 
-_KINK_SWING_S = 0.08
-_KINK_STANCE_S = 0.12
-_KINK_DEGREE = 2
+# The kink search's schedule: three passes of decreasing half-width around the estimate, s.
 _KINK_SEARCH_S = (0.06, 0.03, 0.015)
 
 
@@ -883,9 +895,9 @@ def kink_time_s(
     t_guess_s: float,
     side: str,
     *,
-    swing_s: float = _KINK_SWING_S,
-    stance_s: float = _KINK_STANCE_S,
-    degree: int = _KINK_DEGREE,
+    swing_s: float = _DEFAULT.kink_swing_s,
+    stance_s: float = _DEFAULT.kink_stance_s,
+    degree: int = _DEFAULT.kink_degree,
 ) -> float | None:
     """Sub-frame time a point comes to rest (``side="start"``) or starts moving (``"stop"``).
 
@@ -971,9 +983,6 @@ def polynomial_residual_ss(
     return np.where(full, np.sum(residual**2, axis=(1, 2)), np.nan)
 
 
-_KINK_MAX_SHIFT_S = 0.1
-
-
 def _seen_around(t_s: NDArray[np.float64], xyz: NDArray[np.float64], t: float) -> bool:
     """Whether the point is measured on both sides of ``t`` (within 60 ms)."""
     ok = np.all(np.isfinite(xyz), axis=1)
@@ -983,20 +992,21 @@ def _seen_around(t_s: NDArray[np.float64], xyz: NDArray[np.float64], t: float) -
 
 
 def _refined(
-    t_s: NDArray[np.float64], xyz: NDArray[np.float64], t: float, side: str
+    t_s: NDArray[np.float64], xyz: NDArray[np.float64], t: float, side: str, params: EventParams
 ) -> float | None:
     if not (np.isfinite(t) and _seen_around(t_s, xyz, t)):
         return None
-    k = kink_time_s(t_s, xyz, t, side)
-    return k if k is not None and abs(k - t) <= _KINK_MAX_SHIFT_S else None
+    k = kink_time_s(
+        t_s, xyz, t, side,
+        swing_s=params.kink_swing_s, stance_s=params.kink_stance_s, degree=params.kink_degree,
+    )  # fmt: skip
+    return k if k is not None and abs(k - t) <= params.kink_max_shift_s else None
 
 
-# Toe off on the measured samples: at 30 fps the windows must hold 4+ samples per side, and a
-# cubic swing side follows the toe's lift (s(1-s)(3-2s)-like). Heel strikes stay on the
-# resampled curve: on the samples they came out 10-14 ms early (docs/gait.md).
-_RAW_SWING_S = 0.3
-_RAW_STANCE_S = 0.3
-_RAW_DEGREE = 3
+# Toe off on the measured samples (EventParams.sample_kink_*): at 30 fps the windows must hold
+# 4+ samples per side, and a cubic swing side follows the toe's lift (s(1-s)(3-2s)-like). Heel
+# strikes stay on the resampled curve: on the samples they came out 10-14 ms early
+# (docs/gait.md).
 
 
 def _refined_toe_off(
@@ -1004,16 +1014,20 @@ def _refined_toe_off(
     xyz: NDArray[np.float64],
     raw: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
     t: float,
+    params: EventParams,
 ) -> float | None:
     """Toe off re-timed at the forefoot point's kink: on the measured samples ``raw``
     (t_s (N,), xyz (N, 3)) when given and seen around ``t``, else on the resampled curve."""
     if raw is not None and np.isfinite(t):
         k = kink_time_s(
-            *raw, t, "stop", swing_s=_RAW_SWING_S, stance_s=_RAW_STANCE_S, degree=_RAW_DEGREE
-        )
-        if k is not None and abs(k - t) <= _KINK_MAX_SHIFT_S:
+            *raw, t, "stop",
+            swing_s=params.sample_kink_swing_s,
+            stance_s=params.sample_kink_stance_s,
+            degree=params.sample_kink_degree,
+        )  # fmt: skip
+        if k is not None and abs(k - t) <= params.kink_max_shift_s:
             return k
-    return _refined(t_s, xyz, t, "stop")
+    return _refined(t_s, xyz, t, "stop", params)
 
 
 @dataclass(frozen=True)
@@ -1043,6 +1057,7 @@ def rocker_events(
     toe_point_xyz_mm: dict[str, NDArray[np.float64]],
     marker_events: dict[str, FootEvents],
     raw_toe_point_xyz_mm: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
+    params: EventParams | None = None,
 ) -> RockerEvents:
     """Heel strikes and toe offs timed at the kinks of the rocker points' 3D trajectories.
 
@@ -1070,17 +1085,23 @@ def rocker_events(
     measured, not resampled, samples) re-times toe offs on the measured samples with a cubic
     swing side over 300 ms windows: resampling through a kink starts the motion before it, so
     the resampled fit is ~10 ms early even without noise (docs/gait.md).
+
+    ``params`` (default ``EventParams()``) gives the kink fits' windows and degrees, the largest
+    shift a refinement may make and the forefoot speed that seeds a toe-off search.
     """
+    params = params or EventParams()
     hs_pt: dict[str, list[float | None]] = {}
     hs_mk: dict[str, list[float | None]] = {}
     for s, ev in coarse.items():
-        hs_pt[s] = [_refined(t_s, heel_point_xyz_mm[s], t, "start") for t in ev.heel_strike_s]
+        hs_pt[s] = [
+            _refined(t_s, heel_point_xyz_mm[s], t, "start", params) for t in ev.heel_strike_s
+        ]
         mk = marker_events[s].heel_strike_s
         hs_mk[s] = [_nearest_or_none(mk, float(t), 0.1) for t in ev.heel_strike_s]
     diffs = [p - m for s in coarse for p, m in zip(hs_pt[s], hs_mk[s], strict=True) if p and m]
     offset = float(np.median(diffs)) if len(diffs) >= 3 else None
     # Toe offs seen on the forefoot point: the Alg. 6 ones, and after each heel rise without
-    # one, the first sample where the point moves faster than _TOE_SPEED_MM_S.
+    # one, the first sample where the point moves faster than toe_lift_speed_mm_s.
     to_seen: dict[str, list[float]] = {}
     for s, ev in coarse.items():
         guesses = [float(t) for t in ev.toe_off_s]
@@ -1089,11 +1110,12 @@ def rocker_events(
         for r in marker_events[s].heel_rise_s:
             if not np.isfinite(r) or any(r < g < r + 0.4 for g in guesses):
                 continue
-            fast = np.flatnonzero((t_s > r) & (t_s < r + 0.4) & (speed > _TOE_SPEED_MM_S))
+            fast = (t_s > r) & (t_s < r + 0.4) & (speed > params.toe_lift_speed_mm_s)
+            fast = np.flatnonzero(fast)
             if fast.size:
                 guesses.append(float(t_s[fast[0]]))
         raw = None if raw_toe_point_xyz_mm is None else raw_toe_point_xyz_mm.get(s)
-        found = [_refined_toe_off(t_s, pt, raw, g) for g in guesses]
+        found = [_refined_toe_off(t_s, pt, raw, g, params) for g in guesses]
         to_seen[s] = sorted({round(k, 4) for k in found if k is not None})
     hs_all: dict[str, NDArray[np.float64]] = {}
     for s, ev in coarse.items():
