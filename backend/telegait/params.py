@@ -1014,6 +1014,37 @@ class GaitParams(_Frozen):
         meaning="Strides with a lower quality score are rejected with the reason",
         source="not in the paper: docs/gait.md, 'Stride quality'",
     )
+    quality_filled_zero: float = _param(
+        0.5,
+        symbol="-",
+        unit="share of samples",
+        algorithm="IV-C quality",
+        gt=0,
+        le=1,
+        meaning="The occlusion score falls linearly from 1 (no marker sample gap-filled) to 0 at "
+        "this share of the stride's marker samples gap-filled",
+        source="not in the paper: docs/gait.md, 'Stride quality'",
+    )
+    quality_cv_zero: float = _param(
+        0.10,
+        symbol="-",
+        unit="coefficient of variation",
+        algorithm="IV-C quality",
+        gt=0,
+        meaning="The marker-fit score falls linearly from 1 (rigid segment lengths) to 0 at this "
+        "coefficient of variation of the thigh, shank or foot length over the stride",
+        source="not in the paper: docs/gait.md, 'Stride quality'",
+    )
+    quality_angle_zero_deg: float = _param(
+        20.0,
+        symbol="-",
+        unit="deg",
+        algorithm="IV-C quality",
+        gt=0,
+        meaning="The straightness score falls linearly from 1 to 0 at this angle between the "
+        "stride's heel displacement and the pass's direction of progression",
+        source="not in the paper: docs/gait.md, 'Stride quality'",
+    )
     min_strides_per_side: int = _param(
         4,
         symbol="-",

@@ -135,6 +135,18 @@ def test_occluded_strides_are_rejected_with_the_reason():
     ]
     assert rejected
     assert rep.sides["R"].rejection_counts.get("low quality", 0) >= 1
+    # The occlusion scale is a parameter: with the score reaching 0 only when every sample is
+    # filled, the same strides keep a higher occlusion score.
+    lenient = PipelineParams(gait=GaitParams(quality_filled_zero=1.0))
+    again = analyse_trajectories(tr.with_xyz(tr.t_s, xyz, tr.filled), params=lenient)
+    occluded = [
+        (a, b)
+        for a, b in zip(rep.strides, again.strides, strict=True)
+        if a.quality_components.get("occlusion", 1.0) < 1.0
+    ]
+    assert len(occluded) >= len(rejected)
+    assert all(b.quality_components["occlusion"] > a.quality_components["occlusion"]
+               for a, b in occluded)  # fmt: skip
 
 
 def test_missing_foot_markers_fail_with_the_names():

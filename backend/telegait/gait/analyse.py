@@ -577,7 +577,7 @@ def _judge(
         reasons.insert(0, "first stride of the pass")
     if gp.exclude_end_strides and last:
         reasons.insert(0, "last stride of the pass")
-    comps, problems = stride_quality(tr, st.side, st.hs_s, st.next_hs_s, p.e_fwd)
+    comps, problems = stride_quality(tr, st.side, st.hs_s, st.next_hs_s, p.e_fwd, gp)
     score = min(comps.values())
     if score < gp.min_stride_quality:
         low = gp.min_stride_quality

@@ -2,13 +2,16 @@
 
 Three components, each in [0, 1] (1 = perfect), over the stride's samples (HS to next HS):
 
-* ``occlusion``: 1 - f / 0.5 with f the fraction of the side's marker samples that were
-  gap-filled rather than measured (0 at half filled);
-* ``marker_fit``: 1 - cv / 0.10 with cv the largest coefficient of variation of the thigh
-  (HIP-KNEE), shank (KNEE-ANKLE) and foot (HEEL-TOE) lengths; markers on a rigid segment keep
-  their distance, so a varying length means a mislabelled or badly located marker;
-* ``straightness``: 1 - a / 20 deg with a the angle between the stride's horizontal heel
-  displacement and the pass's direction of progression.
+* ``occlusion``: 1 - f / ``quality_filled_zero`` (0.5) with f the fraction of the side's marker
+  samples that were gap-filled rather than measured (0 at half filled);
+* ``marker_fit``: 1 - cv / ``quality_cv_zero`` (0.10) with cv the largest coefficient of
+  variation of the thigh (HIP-KNEE), shank (KNEE-ANKLE) and foot (HEEL-TOE) lengths; markers on
+  a rigid segment keep their distance, so a varying length means a mislabelled or badly located
+  marker;
+* ``straightness``: 1 - a / ``quality_angle_zero_deg`` (20 deg) with a the angle between the
+  stride's horizontal heel displacement and the pass's direction of progression.
+
+(The scales are :class:`telegait.params.GaitParams` fields.)
 
 The stride's score is the smallest component; the component(s) below the threshold are named in
 the rejection reason.
@@ -20,10 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from telegait.gait.trajectories import MarkerTrajectories, horizontal
+from telegait.params import GaitParams
 
-_FILLED_ZERO = 0.5
-_CV_ZERO = 0.10
-_ANGLE_ZERO_DEG = 20.0
 _SEGMENTS = (("HIP", "KNEE"), ("KNEE", "ANKLE"), ("HEEL", "TOE"))
 
 
@@ -33,6 +34,7 @@ def stride_quality(
     hs_s: float,
     next_hs_s: float,
     e_fwd: NDArray[np.float64],
+    params: GaitParams | None = None,
 ) -> tuple[dict[str, float], list[str]]:
     """Quality components of one stride and the problems found.
 
@@ -44,6 +46,8 @@ def stride_quality(
     hs_s, next_hs_s : float
         The stride's heel strikes, s.
     e_fwd : ndarray of shape (3,)
+    params : GaitParams, optional
+        The scales ``quality_*`` (defaults if None).
 
     Returns
     -------
@@ -53,11 +57,12 @@ def stride_quality(
     problems : dict
         One phrase per component (with its measured value), same keys.
     """
+    params = params or GaitParams()
     sel = (trajectories.t_s >= hs_s) & (trajectories.t_s <= next_hs_s)
     names = [f"{side}_{m}" for m in ("HIP", "KNEE", "ANKLE", "HEEL", "TOE")]
     cols = [trajectories.index(n) for n in names if trajectories.has(n)]
     filled = float(np.mean(trajectories.filled[np.ix_(sel, cols)])) if cols and sel.any() else 1.0
-    components = {"occlusion": float(np.clip(1.0 - filled / _FILLED_ZERO, 0.0, 1.0))}
+    components = {"occlusion": float(np.clip(1.0 - filled / params.quality_filled_zero, 0.0, 1.0))}
     problems = {"occlusion": f"occlusion: {100 * filled:.0f}% of marker samples gap-filled"}
     # A component that cannot be measured in this stride (a segment or the heel unseen: the
     # far leg of a side view) is left out rather than NaN, which would reach the report as JSON
@@ -73,7 +78,9 @@ def stride_quality(
                 cvs[f"{a}-{b}"] = float(np.std(d) / np.mean(d))
     if cvs:
         worst = max(cvs, key=cvs.__getitem__)
-        components["marker_fit"] = float(np.clip(1.0 - cvs[worst] / _CV_ZERO, 0.0, 1.0))
+        components["marker_fit"] = float(
+            np.clip(1.0 - cvs[worst] / params.quality_cv_zero, 0.0, 1.0)
+        )
         problems["marker_fit"] = f"marker fit: {worst} length varies by {100 * cvs[worst]:.1f}%"
     elif not has_segment:
         components["marker_fit"] = 0.0
@@ -85,7 +92,9 @@ def stride_quality(
     cos = float(d @ e_fwd / max(np.linalg.norm(d), 1e-9))
     angle_deg = float(np.rad2deg(np.arccos(np.clip(cos, -1.0, 1.0))))
     if np.isfinite(angle_deg):
-        components["straightness"] = float(np.clip(1.0 - angle_deg / _ANGLE_ZERO_DEG, 0.0, 1.0))
+        components["straightness"] = float(
+            np.clip(1.0 - angle_deg / params.quality_angle_zero_deg, 0.0, 1.0)
+        )
         problems["straightness"] = (
             f"straightness: stride {angle_deg:.0f} deg off the direction of progression"
         )
