@@ -156,7 +156,7 @@ def build_strides(
         # stride: other candidates are not its toe off.
         T = c1.hs_s - c0.hs_s
         lo = c0.hs_s + params.min_stance_share * T if s.opp_hs_s is None else s.opp_hs_s
-        s.to_s = _last(to_s, lo, c1.hs_s - params.min_swing_share * (c1.hs_s - c0.hs_s))
+        s.to_s = _last(to_s, lo, c1.hs_s - params.min_swing_share * T)
         v: dict[str, float | None] = dict.fromkeys(
             (
                 "stride_time_s",
