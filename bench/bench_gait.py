@@ -18,6 +18,8 @@ core in a child process, by stage, with its peak RSS.
 
 Rendered recordings are cached in ``bench/cache/gait/`` (gitignored) under a hash of their
 configuration: the first run renders (about 1.5 s per second of session), later runs do not.
+``python bench/bench_gait.py --render-only --jobs 2`` fills the cache with two renderers (about
+10 min on a 2-core machine of 2026-12-13).
 """
 
 from __future__ import annotations
@@ -144,11 +146,18 @@ def load_truth(path: Path):
     return kind.load(truth_path(path))
 
 
-def render_all(n_walks: int) -> None:
-    cached(CALIBRATION)
-    for w in WALKS[:n_walks]:
-        cached(session_config(*w))
-    cached(SPEED_SESSION)
+def render_all(n_walks: int, jobs: int = 1) -> None:
+    """Fill the cache: the calibration, ``n_walks`` walks and the speed session, rendered by
+    ``jobs`` processes (each renders whole recordings; about 1 min each on one core)."""
+    configs = [CALIBRATION, *(session_config(*w) for w in WALKS[:n_walks]), SPEED_SESSION]
+    if jobs <= 1:
+        for config in configs:
+            cached(config)
+        return
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(jobs) as pool:
+        list(pool.map(cached, configs))
 
 
 MISSED = ("in a reported stride", "steady part, no stride there", "pass end")
@@ -693,6 +702,7 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true", help="4 walks (2 normal, 2 hemiparetic)")
     ap.add_argument("--no-speed", action="store_true", help="skip the 30 s speed session")
     ap.add_argument("--render-only", action="store_true", help="fill the cache and stop")
+    ap.add_argument("--jobs", type=int, default=1, help="renderers with --render-only (1)")
     ap.add_argument("--out", default=str(OUT))
     ap.add_argument("--speed-child", nargs=2, metavar=("RECORDING", "SCENE_JSON"),
                     help=argparse.SUPPRESS)  # fmt: skip
@@ -701,6 +711,6 @@ if __name__ == "__main__":
     if args.speed_child:
         speed_child(*args.speed_child)
     elif args.render_only:
-        render_all(args.walks)
+        render_all(args.walks, args.jobs)
     else:
         main(args)
