@@ -31,16 +31,21 @@ def test_quantise_levels():
     assert quantise(np.array([10.0, 15.0, 20.0]), 0.1).tolist() == [0, 5, 9]
 
 
-@pytest.mark.parametrize("params", [TABLE_I, TEXT], ids=["xi=0.03", "xi=0.33"])
-def test_plateaus_of_a_heel_curve_with_known_contacts(params):
-    t = np.arange(0, 3, 0.01)
-    # heel on the floor in [0.2, 0.8] and [1.3, 1.9] and [2.4, 3); parabolic swings of 150 mm
+def _heel_curve(t):
+    """Heel on the floor in [0.2, 0.8], [1.3, 1.9] and [2.4, 3) s; parabolic swings of 150 mm."""
     h = np.zeros_like(t)
     for a, b in ((0.8, 1.3), (1.9, 2.4)):
         s = (t - a) / (b - a)
         inside = (s > 0) & (s < 1)
         h[inside] = 600 * s[inside] * (1 - s[inside])
     h[t < 0.2] = 600 * (0.2 - t[t < 0.2])
+    return h
+
+
+@pytest.mark.parametrize("params", [TABLE_I, TEXT], ids=["xi=0.03", "xi=0.33"])
+def test_plateaus_of_a_heel_curve_with_known_contacts(params):
+    t = np.arange(0, 3, 0.01)
+    h = _heel_curve(t)
     found = [(t[p.start], t[p.stop - 1]) for p in find_plateaus(h, params)]
     assert np.allclose(found, [(0.2, 0.8), (1.3, 1.9), (2.4, 2.99)], atol=0.011)
     ev = detect_events(t, h, h, params, method="alg6_contact", contact_band_mm=30)
@@ -53,12 +58,7 @@ def test_the_breakpoint_window_is_a_parameter():
     # boundary_window_s of each boundary; with 30 ms it has fewer than six and the events are
     # Alg. 6's level crossings (within a frame), not the regression's.
     t = np.arange(0, 3, 1 / 30)
-    h = np.zeros_like(t)
-    for a, b in ((0.8, 1.3), (1.9, 2.4)):
-        s = (t - a) / (b - a)
-        inside = (s > 0) & (s < 1)
-        h[inside] = 600 * s[inside] * (1 - s[inside])
-    h[t < 0.2] = 600 * (0.2 - t[t < 0.2])
+    h = _heel_curve(t)
     narrow = TABLE_I.model_copy(update={"boundary_window_s": 0.03})
     kw = dict(method="alg6_contact", contact_band_mm=30)
     wide = detect_events(t, h, h, TABLE_I, **kw)

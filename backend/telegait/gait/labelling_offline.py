@@ -626,6 +626,12 @@ class _FrameSolver:
     ) -> None:
         self.model = model
         self.params = params
+        # How far from the trunk along the line each upper band's candidates may lie.
+        self.along_mm = {
+            "SHO": params.upper_along_mm,
+            "HIP": params.upper_along_mm,
+            "KNEE": params.knee_along_mm,
+        }
         self.ground = ground
         self.sign = sign
         self.near = near
@@ -721,7 +727,6 @@ class _FrameSolver:
 
         ev = {int(k): evidence(int(k)) for k in np.flatnonzero(fr.valid)}
         # Upper bands: at most one detection per side.
-        along_mm = {"SHO": p.upper_along_mm, "HIP": p.upper_along_mm, "KNEE": p.knee_along_mm}
         for base in _UPPER:
             if base == "SHO":
                 band = h > self.thr_sho
@@ -732,7 +737,7 @@ class _FrameSolver:
             cands = [
                 int(k)
                 for k in np.flatnonzero(fr.valid & band)
-                if abs(along[k] - trunk_a) < along_mm[base]
+                if abs(along[k] - trunk_a) < self.along_mm[base]
             ]
             best, best_c = (None, None), len(cands) * p.none_cost
             for kn in [None, *cands]:
