@@ -1080,6 +1080,68 @@ class LabellingParams(_Frozen):
         "subject model by more than this is flagged as not fitting (misplaced markers)",
         source="not in the paper: about a marker diameter plus placement repeatability",
     )
+    foot_excursion_max_mm: float = _param(
+        80.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A foot marker's located depth within this of its plane counts towards the "
+        "foot's excursion from it (circumduction in swing; telegait.gait.foot_planes); farther "
+        "is another surface's depth",
+        source="not in the paper: a hemiparetic circumduction of 40-60 mm; depths of the other "
+        "leg 100-300 mm off",
+    )
+    foot_excursion_min_mm: float = _param(
+        10.0,
+        symbol="-",
+        unit="mm",
+        algorithm="5",
+        gt=0,
+        meaning="A foot's swing excursion profile peaking below this is not applied (the foot "
+        "keeps to its plane)",
+        source="not in the paper: the normal bench feet's measured profiles peak at 1-3 mm "
+        "(the located depths' bias), the hemiparetic ones at 40 mm",
+    )
+    foot_excursion_terms: int = _param(
+        3,
+        symbol="-",
+        unit="-",
+        algorithm="5",
+        ge=1,
+        meaning="Terms sin(k pi s), k = 1..n, of a foot's excursion profile over its swings "
+        "(telegait.gait.foot_planes)",
+        source="not in the paper: a circumduction is one smooth bump out and back",
+    )
+    foot_moving_speed_mm_s: float = _param(
+        300.0,
+        symbol="-",
+        unit="mm/s",
+        algorithm="5",
+        gt=0,
+        meaning="A foot is off the floor while all its seen markers move faster than this "
+        "along the walking line (the TOE starts at toe off, the HEEL stops at heel strike)",
+        source="not in the paper: stance markers move below 0.1 m/s except in heel rise",
+    )
+    foot_swing_speed_mm_s: float = _param(
+        1000.0,
+        symbol="-",
+        unit="mm/s",
+        algorithm="5",
+        gt=0,
+        meaning="A foot's run above foot_moving_speed_mm_s is a swing if its slowest marker "
+        "exceeds this in it",
+        source="not in the paper: a swinging foot moves at 2-4 times the walking speed",
+    )
+    foot_swing_frames: int = _param(
+        4,
+        symbol="-",
+        unit="frames",
+        algorithm="5",
+        ge=2,
+        meaning="Shortest swing (frames above foot_swing_speed_mm_s) given an excursion",
+        source="not in the paper: a swing lasts 10-18 frames at 30 fps",
+    )
     plane_tolerance_mm: float = _param(
         2.0,
         symbol="-",

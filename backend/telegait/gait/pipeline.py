@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from telegait.gait.analyse import analyse_trajectories
+from telegait.gait.foot_planes import swinging_foot_planes
 from telegait.gait.labelling_offline import WalkLabels, label_walk
 from telegait.gait.model import (
     MARKER_NAMES,
@@ -541,22 +542,29 @@ def _analyse_markers(
         lp,
         first_direction=1 if np.cos(start.facing) > 0 else -1,
     )
-    xyz_list: list[NDArray[np.float64]] = []
     plane_d = labels.plane_depth_mm(ground)
-    n_moved = 0
-    for (_, loc, first_xyz, _), idx, d_exp in zip(walk, labels.index, plane_d, strict=True):
-        out = np.full((len(MARKER_NAMES), 3), np.nan)
+    n_lab_m = len(MARKER_NAMES)
+    relocated = np.full((len(walk), n_lab_m, 3), np.nan)
+    first = np.full((len(walk), n_lab_m, 3), np.nan)
+    for f, ((_, loc, first_xyz, _), idx) in enumerate(zip(walk, labels.index, strict=True)):
         ok = idx >= 0
         if ok.any():
             # Alg. 5 step 11: each labelled marker as located with its cluster mode.
-            sel = idx[ok]
-            relocated = np.stack([loc[m][k] for m, k in zip(modes, idx, strict=True) if k >= 0])
+            relocated[f, ok] = scene.correct_points(
+                np.stack([loc[m][k] for m, k in zip(modes, idx, strict=True) if k >= 0])
+            )
+            first[f, ok] = first_xyz[idx[ok]]
+    plane_d = swinging_foot_planes(
+        plane_d, relocated, t_arr, labels.mid_depth_mm - labels.trunk_sway_mm, ground, lp
+    )
+    xyz_list: list[NDArray[np.float64]] = []
+    n_moved = 0
+    for f, (idx, d_exp) in enumerate(zip(labels.index, plane_d, strict=True)):
+        out = np.full((n_lab_m, 3), np.nan)
+        ok = idx >= 0
+        if ok.any():
             placed, moved = place_on_planes(
-                scene.correct_points(relocated),
-                first_xyz[sel],
-                d_exp[ok],
-                ground,
-                lp.plane_tolerance_mm,
+                relocated[f, ok], first[f, ok], d_exp[ok], ground, lp.plane_tolerance_mm
             )
             out[ok] = placed
             n_moved += int(moved.sum())

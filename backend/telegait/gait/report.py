@@ -15,7 +15,7 @@ from telegait.params import PipelineParams
 
 # Bump when results change (new events, labelling, depth tracks): `telegait reprocess` re-runs
 # the analyses of older versions.
-PIPELINE_VERSION = "0.5.0"
+PIPELINE_VERSION = "0.6.0"
 REPORT_SCHEMA_VERSION = 1
 
 Side = Literal["R", "L"]
