@@ -189,6 +189,10 @@ def swinging_foot_planes(
 ) -> NDArray[np.float64]:
     """The labels' plane depths with each foot's swing excursion added, (F, 12).
 
+    The swings are those of :func:`swing_runs` that lie inside one pass from
+    ``foot_swing_frames`` frames before to a frame after (the first step out of a turn, begun
+    before the pass's facing is known, is a turning step).
+
     Parameters
     ----------
     plane_depth_mm : ndarray of shape (F, 12)
@@ -220,6 +224,16 @@ def swinging_foot_planes(
             max_gap_frames=params.foot_swing_frames,
         )
         outward = np.sign(plane[:, cols[1]] - np.asarray(line_depth_mm, dtype=np.float64))
+        # swings from a stance in the pass to the next (the first step out of a turn is a
+        # turning step)
+        before = params.foot_swing_frames
+        runs = [
+            (a, b)
+            for a, b in runs
+            if a >= before
+            and b < len(outward)
+            and np.all(outward[a - before : b + 1] == outward[a])
+        ]
         shift = foot_excursion_mm(
             depth[:, cols] - plane[:, cols],
             outward,
