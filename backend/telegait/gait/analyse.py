@@ -478,7 +478,8 @@ def _foot_events(
 
     ``tr`` are the gap-filled, resampled trajectories; ``raw`` the measured ones (toe offs are
     re-timed on their samples, see :func:`telegait.gait.events.rocker_events`); the foot
-    frames' pitch axis is across each of ``passes`` (:func:`telegait.gait.passes.lateral_axis`).
+    frames' pitch axis is across each of ``passes`` (:func:`telegait.gait.passes.lateral_axis`),
+    and the rocker points' kinks are timed in the sagittal plane (:func:`sagittal_mm`).
     """
     gp = params.gait
     heights = {s: (tr.height_mm(f"{s}_HEEL"), tr.height_mm(f"{s}_TOE")) for s in SIDES}
@@ -502,7 +503,9 @@ def _foot_events(
         coarse[s] = detect_events(
             tr.t_s, _marker_fallback(hh, heights[s][0]), th, params.events, **kw
         )
-        heel_pt[s], toe_pt[s] = rocker_points_xyz_mm(*feet[s], tr.floor_normal, model, lat)
+        heel_pt[s], toe_pt[s] = (
+            sagittal_mm(q, lat) for q in rocker_points_xyz_mm(*feet[s], tr.floor_normal, model, lat)
+        )
         marker[s] = detect_events(tr.t_s, heights[s][0], heights[s][0], params.events, **kw)
     raw_toe = None
     if raw is not None:
@@ -511,17 +514,36 @@ def _foot_events(
         raw_toe = {
             s: (
                 raw.t_s,
-                rocker_points_xyz_mm(
-                    raw.marker(f"{s}_HEEL"),
-                    raw.marker(f"{s}_TOE"),
-                    raw.floor_normal,
-                    model,
+                sagittal_mm(
+                    rocker_points_xyz_mm(
+                        raw.marker(f"{s}_HEEL"),
+                        raw.marker(f"{s}_TOE"),
+                        raw.floor_normal,
+                        model,
+                        lat_raw,
+                    )[1],
                     lat_raw,
-                )[1],
+                ),
             )
             for s in SIDES
         }
     return rocker_events(tr.t_s, coarse, heel_pt, toe_pt, marker, raw_toe, params.events).events
+
+
+def sagittal_mm(xyz_mm: NDArray[np.float64], lateral: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Points (K, 3) without their component along the unit ``lateral`` axes (K, 3), mm.
+
+    The rocker points' kinks are timed on their motion in the sagittal plane (along and up):
+    their lateral coordinate is the sagittal plane's the labelled markers were put on
+    (:func:`telegait.gait.pipeline.place_on_planes`), a model rather than a measurement. On the
+    16 bench walks (2026-12-13) the hemiparetic per-stride stance / swing errors went 1.26 /
+    2.12 -> 1.17 / 2.00 % and the normal ones stayed (0.75 / 0.97 -> 0.76 / 0.96).
+
+    >>> sagittal_mm(np.array([[1.0, 2.0, 3.0]]), np.array([[0.0, 1.0, 0.0]])).tolist()
+    [[1.0, 0.0, 3.0]]
+    """
+    with np.errstate(invalid="ignore"):
+        return xyz_mm - np.sum(xyz_mm * lateral, axis=1, keepdims=True) * lateral
 
 
 def _marker_fallback(
