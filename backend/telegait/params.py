@@ -818,6 +818,21 @@ class EventParams(_Frozen):
         source="not in the paper: docs/gait.md (issue #4 pass 5): exact without noise, where the "
         "resampled fit is off by up to 8 ms",
     )
+    sample_kink_swing_share: float = _param(
+        0.55,
+        symbol="-",
+        unit="swing time",
+        algorithm="6 (refinement)",
+        gt=0,
+        le=1,
+        meaning="Toe off on the measured samples: the swing-side window is at most this share "
+        "of the foot's median swing time (telegait.gait.events.sample_kink_swing_s)",
+        source="not in the paper: a cubic follows the toe's lift, not the swing's end. 16 "
+        "rendered bench walks (2026-12-13), per-stride stance / swing error: without 0.76 / "
+        "0.96 % normal, 1.17 / 2.00 % hemiparetic; 0.55: 0.75 / 0.95 and 1.03 / 1.71. A fixed "
+        "0.2 s window did as well there but was noisier on long swings (2 mm noise: 14 ms "
+        "median toe-off error against 10)",
+    )
     sample_kink_stance_s: float = _param(
         0.3,
         symbol="-",

@@ -15,6 +15,7 @@ from telegait.gait.events import (
     polynomial_residual_ss,
     quantise,
     rocker_events,
+    sample_kink_swing_s,
 )
 from telegait.gait.resample import resample
 from telegait.params import EventParams, GaitParams
@@ -297,3 +298,61 @@ def test_a_foot_rolling_about_its_heel_does_not_pull_the_forefoot_rocker_of_both
     # the flat foot alone has no forefoot rocker: its TOE marker is used
     own = fit([flat])
     assert own.n_toe_samples == 0 and abs(own.toe_point_mm[1]) < 1e-9
+
+
+def _short_swing_toe(t_s, t_to_s, swing_s, lift_mm=20.0, accel_mm_s2=15000.0):
+    """A forefoot point at rest, lifting at each of ``t_to_s`` and landing ``swing_s`` later:
+    forward from rest at ``accel_mm_s2`` for half the swing, braking to rest for the other half;
+    height as :func:`_lifting_toe`'s. Shape (K, 3)."""
+    fwd, up = np.zeros_like(t_s), np.zeros_like(t_s)
+    half = swing_s / 2
+    for t0 in t_to_s:
+        dt = np.clip(t_s - t0, 0.0, swing_s)
+        rise = 0.5 * accel_mm_s2 * np.minimum(dt, half) ** 2
+        late = np.maximum(dt - half, 0.0)
+        brake = accel_mm_s2 * half * late - 0.5 * accel_mm_s2 * late**2
+        fwd += np.where(t_s >= t0, rise + brake, 0.0)
+        s = dt / swing_s
+        up += np.where(
+            (t_s > t0) & (t_s < t0 + swing_s), lift_mm * s * (1 - s) * (3 - 2 * s) / 0.528, 0
+        )
+    return np.stack([fwd, up, 0 * fwd], axis=1)
+
+
+def _short_swing_toe_off_errors_ms(params, rng):
+    """Toe-off errors (ms) on the 30 fps samples of a foot with 0.37 s swings (a hemiparetic
+    walk's non-paretic foot), 3 ms time-stamp jitter, 0.5 mm noise."""
+    swing = 0.37
+    to = 0.8 + np.arange(6) * 1.15 + rng.uniform(0, 0.033, 6)
+    hs = to + swing
+    t_raw = np.sort(np.arange(0, 8.0, 1 / 30) + rng.uniform(-0.003, 0.003, 240))
+    pt_raw = _short_swing_toe(t_raw, to, swing) + rng.normal(0, 0.5, (240, 3))
+    t_100, pt_100 = resample(t_raw, pt_raw[:, None, :], 100.0)
+    pt_100 = pt_100[:, 0]
+    coarse = FootEvents(hs, np.full(6, np.nan), (), to + 0.03)
+    none = FootEvents(np.array([]), np.array([]), (), np.array([]))
+    ev = rocker_events(
+        t_100, {"R": coarse}, {"R": pt_100}, {"R": pt_100}, {"R": none},
+        {"R": (t_raw, pt_raw)}, params,
+    ).events["R"]  # fmt: skip
+    assert ev.toe_off_s.size == to.size
+    return 1000.0 * (ev.toe_off_s - to)
+
+
+def test_toe_off_window_on_the_samples_fits_inside_a_short_swing():
+    # The cubic swing side of the toe-off kink follows the lift, not the landing: the window is
+    # at most sample_kink_swing_share of the foot's median swing.
+    rng = np.random.default_rng(3)
+    short = _short_swing_toe_off_errors_ms(EventParams(), rng)
+    rng = np.random.default_rng(3)
+    fixed = _short_swing_toe_off_errors_ms(EventParams(sample_kink_swing_share=1.0), rng)
+    # measured: -2..3 ms with the window at 0.55 of the swing (0.2 s), 17-20 ms late with the
+    # fixed 0.3 s window (the braking before the landing is in it)
+    assert np.max(np.abs(short)) <= 5.0
+    assert np.median(fixed) >= 10.0
+    assert sample_kink_swing_s(
+        FootEvents(
+            np.array([1.37, 2.52, 3.67]), np.full(3, np.nan), (), np.array([1.0, 2.15, 3.3])
+        ),
+        EventParams(),
+    ) == pytest.approx(0.55 * 0.37)

@@ -1009,19 +1009,44 @@ def _refined(
 # (docs/gait.md).
 
 
+def sample_kink_swing_s(coarse: FootEvents, params: EventParams) -> float:
+    """Swing-side window of a foot's toe-off kinks on the measured samples, s.
+
+    ``params.sample_kink_swing_s``, or ``params.sample_kink_swing_share`` of the foot's median
+    swing (each coarse toe off to the next heel strike, under 1 s; three or more) where that is
+    shorter: the cubic swing side follows the toe's lift, not the swing's end (a hemiparetic
+    walk's non-paretic swing lasts 0.37 s, and a 0.3 s window made its toe offs 5 ms late).
+
+    >>> ev = FootEvents(np.array([1.0, 2.0, 3.0]), np.full(3, np.nan), (),
+    ...                 np.array([0.6, 1.6, 2.6]))
+    >>> round(sample_kink_swing_s(ev, EventParams()), 3)
+    0.22
+    """
+    hs = np.sort(np.asarray(coarse.heel_strike_s, dtype=np.float64))
+    swings = [float(hs[hs > t][0] - t) for t in coarse.toe_off_s if np.any(hs > t)]
+    swings = [x for x in swings if x < 1.0]
+    if len(swings) < 3:
+        return params.sample_kink_swing_s
+    return min(
+        params.sample_kink_swing_s, params.sample_kink_swing_share * float(np.median(swings))
+    )
+
+
 def _refined_toe_off(
     t_s: NDArray[np.float64],
     xyz: NDArray[np.float64],
     raw: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
     t: float,
     params: EventParams,
+    swing_s: float,
 ) -> float | None:
     """Toe off re-timed at the forefoot point's kink: on the measured samples ``raw``
-    (t_s (N,), xyz (N, 3)) when given and seen around ``t``, else on the resampled curve."""
+    (t_s (N,), xyz (N, 3)) when given and seen around ``t`` (swing-side window ``swing_s``),
+    else on the resampled curve."""
     if raw is not None and np.isfinite(t):
         k = kink_time_s(
             *raw, t, "stop",
-            swing_s=params.sample_kink_swing_s,
+            swing_s=swing_s,
             stance_s=params.sample_kink_stance_s,
             degree=params.sample_kink_degree,
         )  # fmt: skip
@@ -1083,7 +1108,8 @@ def rocker_events(
 
     ``raw_toe_point_xyz_mm`` (per side: sample times (N,) and forefoot point (N, 3) at the
     measured, not resampled, samples) re-times toe offs on the measured samples with a cubic
-    swing side over 300 ms windows: resampling through a kink starts the motion before it, so
+    swing side over 300 ms windows (shorter for a foot with short swings:
+    :func:`sample_kink_swing_s`): resampling through a kink starts the motion before it, so
     the resampled fit is ~10 ms early even without noise (docs/gait.md).
 
     ``params`` (default ``EventParams()``) gives the kink fits' windows and degrees, the largest
@@ -1115,7 +1141,8 @@ def rocker_events(
             if fast.size:
                 guesses.append(float(t_s[fast[0]]))
         raw = None if raw_toe_point_xyz_mm is None else raw_toe_point_xyz_mm.get(s)
-        found = [_refined_toe_off(t_s, pt, raw, g, params) for g in guesses]
+        window_s = sample_kink_swing_s(ev, params)
+        found = [_refined_toe_off(t_s, pt, raw, g, params, window_s) for g in guesses]
         to_seen[s] = sorted({round(k, 4) for k in found if k is not None})
     hs_all: dict[str, NDArray[np.float64]] = {}
     for s, ev in coarse.items():
