@@ -307,12 +307,13 @@ def test_angle_cycles_refuses_strides_of_mismatched_shapes():
         angle_cycles(tr, side, hs, e_fwd[:-1], accepted)
 
 
-def test_a_foot_s_lateral_motion_does_not_move_its_events():
-    # The feet's lateral coordinate is the plane model's the markers were put on (a swing
-    # excursion profile, telegait.gait.foot_planes), not a measurement: the rocker points'
-    # kinks are timed in the sagittal plane. A rigid lateral sway of both feet (30 mm, once a
-    # stride) leaves the events where they were (toe offs within the search's 1 ms grid);
-    # timed in 3D it moved the heel strikes by 36-53 ms and the toe offs by 3-4 ms.
+def test_a_foot_s_lateral_coordinate_from_the_planes_does_not_move_its_events():
+    # Where the feet's lateral coordinate is the plane model's the markers were put on (a swing
+    # excursion profile, telegait.gait.foot_planes), not a measurement, the rocker points'
+    # kinks are timed in the sagittal plane: a rigid lateral sway of both feet (30 mm, once a
+    # stride) leaves the events where they were (toe offs within the search's 1 ms grid).
+    # Timed in 3D (a measured lateral coordinate) it moved the heel strikes by 36-53 ms and
+    # the toe offs by 3-4 ms.
     tr, truth = synthetic_walk(np.random.default_rng(0), duration_s=10.0)
     lat = np.cross(tr.floor_normal, truth.e_fwd)
     swayed = tr.xyz_mm.copy()
@@ -320,12 +321,22 @@ def test_a_foot_s_lateral_motion_does_not_move_its_events():
         if name[2:] in ("ANKLE", "HEEL", "TOE"):
             phase = 0.0 if name[0] == "R" else np.pi
             swayed[:, k] += 30.0 * np.sin(2 * np.pi * tr.t_s / 1.1 + phase)[:, None] * lat
-    a = analyse_trajectories(tr)
-    b = analyse_trajectories(
-        MarkerTrajectories(tr.t_s, tr.marker_names, swayed, tr.floor_normal, tr.floor_offset_mm)
-    )
-    for s in "RL":
-        for key in ("heel_strike_s", "toe_off_s"):
-            ea, eb = (np.asarray(getattr(r.sides[s], key)) for r in (a, b))
-            assert ea.size >= 7 and ea.shape == eb.shape
-            assert np.max(np.abs(ea - eb)) <= 0.0015, (s, key, np.round(eb - ea, 4))  # 1 ms grid
+
+    def events(xyz, from_planes):
+        t = MarkerTrajectories(
+            tr.t_s, tr.marker_names, xyz, tr.floor_normal, tr.floor_offset_mm,
+            lateral_from_planes=from_planes,
+        )  # fmt: skip
+        rep = analyse_trajectories(t)
+        return {
+            (s, key): np.asarray(getattr(rep.sides[s], key))
+            for s in "RL"
+            for key in ("heel_strike_s", "toe_off_s")
+        }
+
+    still, planes, measured = events(tr.xyz_mm, True), events(swayed, True), events(swayed, False)
+    for k, ea in still.items():
+        assert ea.size >= 7 and planes[k].shape == ea.shape
+        assert np.max(np.abs(planes[k] - ea)) <= 0.0015, (k, np.round(planes[k] - ea, 4))
+    hs = np.concatenate([measured[s, "heel_strike_s"] - still[s, "heel_strike_s"] for s in "RL"])
+    assert np.median(np.abs(hs)) > 0.02  # measured sideways motion is evidence, and kept

@@ -479,7 +479,8 @@ def _foot_events(
     ``tr`` are the gap-filled, resampled trajectories; ``raw`` the measured ones (toe offs are
     re-timed on their samples, see :func:`telegait.gait.events.rocker_events`); the foot
     frames' pitch axis is across each of ``passes`` (:func:`telegait.gait.passes.lateral_axis`),
-    and the rocker points' kinks are timed in the sagittal plane (:func:`sagittal_mm`).
+    and where the lateral coordinate is the planes' the rocker points' kinks are timed in the
+    sagittal plane (:func:`sagittal_mm`).
     """
     gp = params.gait
     heights = {s: (tr.height_mm(f"{s}_HEEL"), tr.height_mm(f"{s}_TOE")) for s in SIDES}
@@ -504,7 +505,8 @@ def _foot_events(
             tr.t_s, _marker_fallback(hh, heights[s][0]), th, params.events, **kw
         )
         heel_pt[s], toe_pt[s] = (
-            sagittal_mm(q, lat) for q in rocker_points_xyz_mm(*feet[s], tr.floor_normal, model, lat)
+            _timing_axes(q, lat, tr.lateral_from_planes)
+            for q in rocker_points_xyz_mm(*feet[s], tr.floor_normal, model, lat)
         )
         marker[s] = detect_events(tr.t_s, heights[s][0], heights[s][0], params.events, **kw)
     raw_toe = None
@@ -514,7 +516,7 @@ def _foot_events(
         raw_toe = {
             s: (
                 raw.t_s,
-                sagittal_mm(
+                _timing_axes(
                     rocker_points_xyz_mm(
                         raw.marker(f"{s}_HEEL"),
                         raw.marker(f"{s}_TOE"),
@@ -523,6 +525,7 @@ def _foot_events(
                         lat_raw,
                     )[1],
                     lat_raw,
+                    raw.lateral_from_planes,
                 ),
             )
             for s in SIDES
@@ -533,17 +536,27 @@ def _foot_events(
 def sagittal_mm(xyz_mm: NDArray[np.float64], lateral: NDArray[np.float64]) -> NDArray[np.float64]:
     """Points (K, 3) without their component along the unit ``lateral`` axes (K, 3), mm.
 
-    The rocker points' kinks are timed on their motion in the sagittal plane (along and up):
-    their lateral coordinate is the sagittal plane's the labelled markers were put on
-    (:func:`telegait.gait.pipeline.place_on_planes`), a model rather than a measurement. On the
-    16 bench walks (2026-12-13) the hemiparetic per-stride stance / swing errors went 1.26 /
-    2.12 -> 1.17 / 2.00 % and the normal ones stayed (0.75 / 0.97 -> 0.76 / 0.96).
+    Where the trajectories' lateral coordinate comes from sagittal planes
+    (``MarkerTrajectories.lateral_from_planes``: the product pipeline puts the labelled markers
+    on their planes, :func:`telegait.gait.pipeline.place_on_planes`), the rocker points' kinks
+    are timed on their motion in the sagittal plane (along and up): a kink in the plane model
+    is no event. On the 16 rendered bench walks (2026-12-13) the hemiparetic per-stride stance
+    / swing errors went 1.26 / 2.12 -> 1.17 / 2.00 % (normal 0.75 / 0.97 -> 0.76 / 0.96). Where
+    it is measured it is kept: on the simulator's truth trajectories with 2 mm noise
+    (bench_events.py) dropping it took the heel strikes' median error from 7.4 to 13.0 ms and
+    the toe offs' from 7.1 to 18.2 ms.
 
     >>> sagittal_mm(np.array([[1.0, 2.0, 3.0]]), np.array([[0.0, 1.0, 0.0]])).tolist()
     [[1.0, 0.0, 3.0]]
     """
     with np.errstate(invalid="ignore"):
         return xyz_mm - np.sum(xyz_mm * lateral, axis=1, keepdims=True) * lateral
+
+
+def _timing_axes(
+    xyz_mm: NDArray[np.float64], lateral: NDArray[np.float64], lateral_from_planes: bool
+) -> NDArray[np.float64]:
+    return sagittal_mm(xyz_mm, lateral) if lateral_from_planes else xyz_mm
 
 
 def _marker_fallback(

@@ -576,6 +576,7 @@ def _analyse_markers(
         np.stack(xyz_list),
         ground.floor_normal,
         ground.floor_offset_mm,
+        lateral_from_planes=True,
     )
     report = analyse_trajectories(tr, params=params, walkway=walkway)
     n_lab = np.sum(np.isfinite(tr.xyz_mm[..., 0]), axis=0)

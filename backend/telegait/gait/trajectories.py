@@ -44,6 +44,10 @@ class MarkerTrajectories:
         Plane offset: ``p`` is on the floor when ``floor_normal . p + floor_offset_mm == 0``.
     filled : ndarray of shape (F, M), bool, optional
         True where a sample was interpolated over a gap rather than measured.
+    lateral_from_planes : bool, optional
+        True when the markers' coordinate across the walk was set from sagittal planes rather
+        than measured (the product pipeline puts labelled markers on their planes,
+        :func:`telegait.gait.pipeline.place_on_planes`); the events then ignore it.
 
     Examples
     --------
@@ -59,6 +63,7 @@ class MarkerTrajectories:
     floor_normal: NDArray[np.float64]
     floor_offset_mm: float
     filled: NDArray[np.bool_] = field(default=None)  # type: ignore[assignment]
+    lateral_from_planes: bool = False
 
     def __post_init__(self) -> None:
         t_s = np.asarray(self.t_s, dtype=np.float64)
@@ -122,7 +127,13 @@ class MarkerTrajectories:
     ) -> MarkerTrajectories:
         """The same markers and floor with new samples (gap-filled or resampled)."""
         return MarkerTrajectories(
-            t_s, self.marker_names, xyz_mm, self.floor_normal, self.floor_offset_mm, filled
+            t_s,
+            self.marker_names,
+            xyz_mm,
+            self.floor_normal,
+            self.floor_offset_mm,
+            filled,
+            self.lateral_from_planes,
         )
 
 

@@ -136,16 +136,18 @@ def trajectories_to_npz(tr: MarkerTrajectories) -> bytes:
     np.savez_compressed(
         buf, t_s=tr.t_s, marker_names=np.array(tr.marker_names), xyz_mm=tr.xyz_mm,
         floor_normal=tr.floor_normal, floor_offset_mm=np.array(tr.floor_offset_mm),
-        filled=tr.filled,
+        filled=tr.filled, lateral_from_planes=np.array(tr.lateral_from_planes),
     )  # fmt: skip
     return buf.getvalue()
 
 
 def trajectories_from_npz(data: bytes) -> MarkerTrajectories:
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        # stored before the flag: the pipeline's own output, whose markers are on their planes
+        on_planes = bool(z["lateral_from_planes"]) if "lateral_from_planes" in z else True
         return MarkerTrajectories(
             z["t_s"], tuple(str(n) for n in z["marker_names"]), z["xyz_mm"], z["floor_normal"],
-            float(z["floor_offset_mm"]), z["filled"],
+            float(z["floor_offset_mm"]), z["filled"], on_planes,
         )  # fmt: skip
 
 
