@@ -826,7 +826,7 @@ class EventParams(_Frozen):
         gt=0,
         le=1,
         meaning="Toe off on the measured samples: the swing-side window is at most this share "
-        "of the foot's median swing time (telegait.gait.events.sample_kink_swing_s)",
+        "of the foot's median swing time (telegait.gait.events.toe_off_window_s)",
         source="not in the paper: a cubic follows the toe's lift, not the swing's end. 16 "
         "rendered bench walks (2026-12-13), per-stride stance / swing error: without 0.76 / "
         "0.96 % normal, 1.17 / 2.00 % hemiparetic; 0.55: 0.75 / 0.95 and 1.03 / 1.71. A fixed "

@@ -15,7 +15,7 @@ from telegait.gait.events import (
     polynomial_residual_ss,
     quantise,
     rocker_events,
-    sample_kink_swing_s,
+    toe_off_window_s,
 )
 from telegait.gait.resample import resample
 from telegait.params import EventParams, GaitParams
@@ -350,7 +350,7 @@ def test_toe_off_window_on_the_samples_fits_inside_a_short_swing():
     # fixed 0.3 s window (the braking before the landing is in it)
     assert np.max(np.abs(short)) <= 5.0
     assert np.median(fixed) >= 10.0
-    assert sample_kink_swing_s(
+    assert toe_off_window_s(
         FootEvents(
             np.array([1.37, 2.52, 3.67]), np.full(3, np.nan), (), np.array([1.0, 2.15, 3.3])
         ),

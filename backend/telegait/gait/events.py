@@ -1009,7 +1009,7 @@ def _refined(
 # (docs/gait.md).
 
 
-def sample_kink_swing_s(coarse: FootEvents, params: EventParams) -> float:
+def toe_off_window_s(coarse: FootEvents, params: EventParams) -> float:
     """Swing-side window of a foot's toe-off kinks on the measured samples, s.
 
     ``params.sample_kink_swing_s``, or ``params.sample_kink_swing_share`` of the foot's median
@@ -1019,7 +1019,7 @@ def sample_kink_swing_s(coarse: FootEvents, params: EventParams) -> float:
 
     >>> ev = FootEvents(np.array([1.0, 2.0, 3.0]), np.full(3, np.nan), (),
     ...                 np.array([0.6, 1.6, 2.6]))
-    >>> round(sample_kink_swing_s(ev, EventParams()), 3)
+    >>> round(toe_off_window_s(ev, EventParams()), 3)
     0.22
     """
     hs = np.sort(np.asarray(coarse.heel_strike_s, dtype=np.float64))
@@ -1109,7 +1109,7 @@ def rocker_events(
     ``raw_toe_point_xyz_mm`` (per side: sample times (N,) and forefoot point (N, 3) at the
     measured, not resampled, samples) re-times toe offs on the measured samples with a cubic
     swing side over 300 ms windows (shorter for a foot with short swings:
-    :func:`sample_kink_swing_s`): resampling through a kink starts the motion before it, so
+    :func:`toe_off_window_s`): resampling through a kink starts the motion before it, so
     the resampled fit is ~10 ms early even without noise (docs/gait.md).
 
     ``params`` (default ``EventParams()``) gives the kink fits' windows and degrees, the largest
@@ -1141,7 +1141,7 @@ def rocker_events(
             if fast.size:
                 guesses.append(float(t_s[fast[0]]))
         raw = None if raw_toe_point_xyz_mm is None else raw_toe_point_xyz_mm.get(s)
-        window_s = sample_kink_swing_s(ev, params)
+        window_s = toe_off_window_s(ev, params)
         found = [_refined_toe_off(t_s, pt, raw, g, params, window_s) for g in guesses]
         to_seen[s] = sorted({round(k, 4) for k in found if k is not None})
     hs_all: dict[str, NDArray[np.float64]] = {}

@@ -45,8 +45,8 @@ def swing_runs(
     max_gap_frames: int,
 ) -> list[tuple[int, int]]:
     """Frames (start, end-exclusive) where a foot swings: all its seen markers move along the
-    walking line faster than ``min_speed_mm_s`` for at least ``min_frames`` frames, one of them
-    faster than ``peak_speed_mm_s``.
+    walking line faster than ``min_speed_mm_s`` for at least ``min_frames`` frames, and all
+    faster than ``peak_speed_mm_s`` in one of those frames.
 
     The slowest marker marks the contacts: the TOE starts moving at toe off (the HEEL and
     ANKLE already move in heel rise), the HEEL stops at heel strike (the heel rocker). A

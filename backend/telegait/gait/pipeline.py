@@ -4,7 +4,9 @@ Steps: motion capture of every frame (cleaning, Algs. 1-3, :mod:`telegait.mocap.
 depth correction from the scene calibration (Alg. 4), the subject model from the static phase
 (Sec. IV-B), a check of that model against the stored one, labelling of the walking phase
 (Alg. 5), re-location of the labelled markers with their protocol cluster modes (Alg. 5
-step 11 -> Alg. 3), then :func:`telegait.gait.analyse_trajectories`. Whatever cannot be
+step 11 -> Alg. 3) and their placement on their sagittal planes (a swinging foot's following
+its circumduction, :mod:`telegait.gait.foot_planes`), then
+:func:`telegait.gait.analyse_trajectories`. Whatever cannot be
 computed gives a ``failed`` report with the reason, never a number.
 """
 
