@@ -1232,6 +1232,19 @@ class LabellingParams(_Frozen):
         "such a marker is labelled rather than dropped",
         source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
     )
+    near_far_foot_cap: float = _param(
+        2.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        gt=0,
+        meaning="near_far_cap for the foot markers: a near heel read on the floor behind it "
+        "(a depth track on the floor layer, 120-280 mm deep) is still the near heel where the "
+        "rigid foot says so",
+        source="not in the paper: 16 rendered bench walks (bench_gait.py, 2026-12-13): in-pass "
+        "frames fully labelled 96.4 / 97.4 / 97.7 % with 8 / 4 / 2 (2 on the upper markers "
+        "too swapped a walk's shoulders)",
+    )
     foot_pair_sd_mm: float = _param(
         15.0,
         symbol="-",

@@ -6,6 +6,7 @@ from walker import HEEL_RISE, STANCE, _frame, synthetic_walk
 from telegait.gait.analyse import prepare_trajectories
 from telegait.gait.events import (
     FootEvents,
+    _fit_still_point,
     contact_point_heights_mm,
     detect_events,
     find_plateaus,
@@ -356,3 +357,34 @@ def test_toe_off_window_on_the_samples_fits_inside_a_short_swing():
         ),
         EventParams(),
     ) == pytest.approx(0.55 * 0.37)
+
+
+def _rocking_foot(point_mm, theta_deg, slide_mm=0.0):
+    """(heel_xyz, e1, e2) of a foot turning about the foot-frame point ``point_mm`` held still
+    in the world (pitch ``theta_deg`` per sample), its heel also sliding ``slide_mm`` forward
+    over the window."""
+    th = np.deg2rad(np.asarray(theta_deg, dtype=np.float64))
+    e1 = np.stack([np.cos(th), 0 * th, np.sin(th)], axis=1)
+    e2 = np.stack([-np.sin(th), 0 * th, np.cos(th)], axis=1)
+    a, b = point_mm
+    heel = np.array([500.0, 0.0, 40.0]) - a * e1 - b * e2
+    heel[:, 0] += np.linspace(0.0, slide_mm, th.size)
+    return [heel, e1, e2]
+
+
+def test_heel_rocker_point_is_found_past_windows_that_are_no_rotation_about_it():
+    # 9 heel-rocker windows turning 18 -> 0 deg about the point 48 mm ahead of the HEEL marker,
+    # and 5 that are no rotation about it (a mislabelled heel: another point, sliding 60 mm).
+    # The joint fit with one refit alone gave (13.0, -63.7) mm here (4 such windows: exact);
+    # a bench walk's heel point came out 13.8 mm ahead against 48.5 on its truth. The median
+    # of the windows' own points now sets the first cut.
+    rng = np.random.default_rng(0)
+    feet, windows = [], []
+    for j in range(14):
+        theta = np.linspace(18.0, 0.0, 20) + rng.normal(0, 0.3, 20)
+        good = j >= 5
+        foot = _rocking_foot((48.0, 0.0) if good else (-20.0, 10.0), theta, 0 if good else 60)
+        feet.append(foot)
+        windows.append((j, np.arange(20)))
+    a, b = _fit_still_point(feet, windows)
+    assert abs(a - 48.0) < 1.5 and abs(b) < 1.5

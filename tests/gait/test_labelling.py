@@ -288,3 +288,57 @@ def test_sagittal_planes_are_re_measured_when_the_static_trial_misjudged_the_mid
         in_pass |= (t >= a + 0.5) & (t <= b - 0.5)
     median_err = np.median(np.abs(plane - true_d)[in_pass & (walk.direction != 0)], axis=0)
     assert np.all(median_err < 15.0), dict(zip(MARKER_NAMES, median_err, strict=True))
+
+
+def _near_heel_named_far(cap):
+    """(frames, share named far) of a walk whose near heel is read 220 mm deep (on the floor
+    behind it) and whose far foot shows only its HEEL, labelled with ``near_far_foot_cap``."""
+    sim = simulate_session(SessionConfig(seed=2, n_passes=2, static_s=1.5))
+    tr = sim.truth
+    ground = Ground(
+        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    )
+    det = truth_detections(tr, ground, np.random.default_rng(0), miss_rate=0, false_blob_rate=0)
+    names = list(tr.marker_names)
+    n_static = sim.header.phases[0].end_frame + 1
+    model = build_subject_model(det.xyz_mm[:n_static], ground)
+    ankle_toe = [names.index(n) for n in names if n[2:] in ("ANKLE", "TOE")]
+    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
+    frames, ids, near_heel = [], [], []
+    for f, (x, i) in enumerate(zip(det.xyz_mm, det.truth_index, strict=True)):
+        d = x @ ground.depth_direction
+        far = d > np.median(np.asarray(tr.marker_xyz_mm[f]) @ ground.depth_direction)
+        x = x.copy()
+        nh = ~far & np.isin(i, heels)
+        if f >= n_static:  # read on the floor behind
+            x[nh] *= ((d[nh] + 220.0) / d[nh])[:, None]
+        keep = ~(far & np.isin(i, ankle_toe))
+        frames.append(x[keep])
+        ids.append(i[keep])
+        near_heel.append(int(i[nh][0]) if nh.any() else -1)
+    start = label_static_frame(frames[n_static - 1], ground)
+    params = LabellingParams(near_far_foot_cap=cap)
+    walk = label_walk(
+        frames[n_static:], tr.timestamps_us[n_static:] * 1e-6, model, ground, params,
+        first_direction=1 if np.cos(start.facing) > 0 else -1,
+    )  # fmt: skip
+    named, far_named = 0, 0
+    for j, f in enumerate(range(n_static, len(frames))):
+        if near_heel[f] < 0 or walk.direction[j] == 0:
+            continue
+        for m, k in enumerate(walk.index[j]):
+            if k >= 0 and ids[f][k] == near_heel[f]:
+                named += 1
+                far_named += MARKER_NAMES[m][0] != names[near_heel[f]][0]
+    return named, far_named / named
+
+
+def test_near_heel_read_on_the_floor_behind_it_is_still_the_near_heel():
+    # On rendered walks a near heel's depth track follows the floor behind it (120-280 mm deep)
+    # for up to 1.5 s. At the general near_far_cap (8) the near heel was named the far heel and
+    # the far heel left out (hemiparetic bench walk s3: 45 frames in a row); the foot's own cap
+    # lets the rigid near foot keep it. Measured here: 0 of 259 frames named far, 20 of 257
+    # with the cap at 8.
+    named, far = _near_heel_named_far(LabellingParams().near_far_foot_cap)
+    assert named > 200 and far <= 0.01
+    assert _near_heel_named_far(8.0)[1] > 0.05

@@ -288,7 +288,12 @@ def _fit_still_point(
 
     ``feet`` holds (heel_xyz_mm, e1, e2) per foot, ``windows`` (foot index, sample indices).
     Least squares of ``heel_k + a e1_k + b e2_k - c_j`` over the samples k of window j, with one
-    free position ``c_j`` per window (eliminated by centring each window).
+    free position ``c_j`` per window (eliminated by centring each window). Windows the rigid
+    rotation does not explain (a contact window that caught swing samples, a foot that slid, a
+    mislabelled heel) are left out twice: first those whose residual at the median of the
+    windows' own points is over twice the windows' median, then those over twice it at the
+    joint fit. (With the joint fit alone, one walk's heel point came out 13.8 mm ahead of the
+    HEEL marker against 48.5 on its truth.)
     """
     rows = []
     for i, w in windows:
@@ -299,6 +304,11 @@ def _fit_still_point(
         h, u, v = heel_xyz_mm[ok], e1[ok], e2[ok]
         design = np.stack([(u - u.mean(0)).ravel(), (v - v.mean(0)).ravel()], axis=1)
         rows.append((design, -(h - h.mean(0)).ravel()))
+    own = [np.linalg.lstsq(d, r, rcond=None)[0] for d, r in rows if np.linalg.matrix_rank(d) == 2]
+    if len(own) >= 3:
+        centre = np.median(np.array(own), axis=0)
+        rms = np.array([np.sqrt(np.mean((d @ centre - r) ** 2)) for d, r in rows])
+        rows = [row for row, e in zip(rows, rms, strict=True) if e <= 2.0 * np.median(rms)]
     point = None
     for _ in range(2):
         if not rows:
@@ -308,8 +318,6 @@ def _fit_still_point(
         if np.linalg.matrix_rank(design) < 2:
             return None
         point, *_ = np.linalg.lstsq(design, y, rcond=None)
-        # Windows the rigid rotation does not explain (a contact window that caught swing
-        # samples, a foot that slid) are dropped once and the point refitted.
         rms = np.array([np.sqrt(np.mean((d @ point - r) ** 2)) for d, r in rows])
         rows = [row for row, e in zip(rows, rms, strict=True) if e <= 2.0 * np.median(rms)]
     return float(point[0]), float(point[1])

@@ -650,8 +650,10 @@ class _FrameSolver:
             return min(c, self.params.far_near_cap)
         if is_near and r > e:
             # A near marker on the silhouette (SHO on top of the shoulder) can be read on the
-            # layer behind it: farther than its plane is weaker evidence than nearer.
-            return min(c, self.params.near_far_cap)
+            # layer behind it: farther than its plane is weaker evidence than nearer. A near
+            # heel's depth track can follow the floor behind it for a second or more.
+            cap = self.params.near_far_foot_cap if base in _FOOT else self.params.near_far_cap
+            return min(c, cap)
         return min(c, self.params.side_cap)
 
     def _foot_geometry(
