@@ -38,6 +38,15 @@ def _plane_depth(ground, t, xyz, passes):
     return d, plane
 
 
+def _swings(along, t, max_gap_frames=LP.foot_swing_frames):
+    """swing_runs with the default LabellingParams."""
+    return swing_runs(
+        along, t, min_speed_mm_s=LP.foot_moving_speed_mm_s,
+        peak_speed_mm_s=LP.foot_swing_speed_mm_s, min_frames=LP.foot_swing_frames,
+        max_gap_frames=max_gap_frames,
+    )  # fmt: skip
+
+
 def _between_the_heels(plane):
     return 0.5 * (plane[:, MARKER_NAMES.index("R_HEEL")] + plane[:, MARKER_NAMES.index("L_HEEL")])
 
@@ -47,11 +56,7 @@ def test_swings_run_from_toe_off_to_heel_strike(hemi):
     along = xyz @ ground.line_direction
     for side in "RL":
         cols = [MARKER_NAMES.index(f"{side}_{b}") for b in FOOT]
-        runs = swing_runs(
-            along[:, cols], t, min_speed_mm_s=LP.foot_moving_speed_mm_s,
-            peak_speed_mm_s=LP.foot_swing_speed_mm_s, min_frames=LP.foot_swing_frames,
-            max_gap_frames=LP.foot_swing_frames,
-        )  # fmt: skip
+        runs = _swings(along[:, cols], t)
         to, hs = sim.truth.toe_off_s[side], sim.truth.heel_strike_s[side]
         swings = [(a, hs[hs > a][0]) for a in to if np.any(hs > a)]
         passes = sim.truth.passes
@@ -70,13 +75,11 @@ def test_a_marker_hidden_for_a_few_frames_does_not_split_the_swing(hemi):
     _, ground, t, xyz = hemi
     col = MARKER_NAMES.index("L_HEEL")
     along = (xyz @ ground.line_direction)[:, [col]]
-    kw = dict(min_speed_mm_s=LP.foot_moving_speed_mm_s, peak_speed_mm_s=LP.foot_swing_speed_mm_s,
-              min_frames=LP.foot_swing_frames, max_gap_frames=4)  # fmt: skip
-    runs = swing_runs(along, t, **kw)
+    runs = _swings(along, t, max_gap_frames=4)
     a, b = runs[2]
     hidden = along.copy()
     hidden[(a + b) // 2 - 1 : (a + b) // 2 + 2] = np.nan  # 3 frames mid-swing
-    assert swing_runs(hidden, t, **kw) == runs
+    assert _swings(hidden, t, max_gap_frames=4) == runs
 
 
 def test_the_paretic_foot_s_circumduction_is_recovered_from_poor_depths(hemi):
@@ -92,11 +95,7 @@ def test_the_paretic_foot_s_circumduction_is_recovered_from_poor_depths(hemi):
     paretic = sim.config.walking.paretic_side
     for side in "RL":
         cols = [MARKER_NAMES.index(f"{side}_{b}") for b in FOOT]
-        runs = swing_runs(
-            along[:, cols], t, min_speed_mm_s=LP.foot_moving_speed_mm_s,
-            peak_speed_mm_s=LP.foot_swing_speed_mm_s, min_frames=LP.foot_swing_frames,
-            max_gap_frames=LP.foot_swing_frames,
-        )  # fmt: skip
+        runs = _swings(along[:, cols], t)
         outward = np.sign(plane[:, cols[1]] - line)
         shift = foot_excursion_mm(
             located[:, cols] - plane[:, cols], outward, runs,

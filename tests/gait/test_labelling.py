@@ -124,13 +124,23 @@ def test_frames_of_every_pass_are_labelled_and_turns_are_not_guessed(config, exp
     assert score_labels(assigned, det, turn).frames_no_wrong >= 0.95
 
 
-@pytest.mark.parametrize("depth_shift_mm", [-150.0, 50.0])
-def test_lone_far_heel_is_still_the_heel(depth_shift_mm):
-    # Rendered side views show only the far foot's HEEL (its ANKLE and TOE face away from the
-    # camera), often read at the near foot's depth (Alg. 3's nearest layer, ~150 mm in front)
-    # or a little deep. With no other far-foot marker to fit, it was named ANKLE (-150 mm:
-    # 235 of 494 frames before the ANKLE's height floor, 12 after) or TOE (+50 mm: 235 of 494);
-    # with the far-lateral cost, 0 of 494 in both.
+def _side_view_walk(far_heel_shift_mm=0.0, near_heel_shift_mm=0.0, params=None):
+    """A walk labelled from truth detections as rendered side views give them: the far foot's
+    ANKLE and TOE left out (they face away from the camera), the far HEEL's depth shifted by
+    ``far_heel_shift_mm`` in every frame and the near HEEL's by ``near_heel_shift_mm`` in the
+    walking frames.
+
+    Returns
+    -------
+    walk : WalkLabels
+    ids : list of ndarray
+        Truth marker index of every kept detection, per frame.
+    near_heel : list of int
+        Truth index of the near HEEL per frame (-1 where not detected).
+    n_static : int
+    names : list of str
+        Truth marker names.
+    """
     sim = simulate_session(SessionConfig(seed=2, n_passes=2, static_s=1.5))
     tr = sim.truth
     ground = Ground(
@@ -142,27 +152,40 @@ def test_lone_far_heel_is_still_the_heel(depth_shift_mm):
     model = build_subject_model(det.xyz_mm[:n_static], ground)
     ankle_toe = [names.index(n) for n in names if n[2:] in ("ANKLE", "TOE")]
     heels = [names.index(n) for n in names if n[2:] == "HEEL"]
-    frames, ids = [], []
+    frames, ids, near_heel = [], [], []
     for f, (x, i) in enumerate(zip(det.xyz_mm, det.truth_index, strict=True)):
         d = x @ ground.depth_direction
         far = d > np.median(np.asarray(tr.marker_xyz_mm[f]) @ ground.depth_direction)
         x = x.copy()
         far_heel = far & np.isin(i, heels)
-        x[far_heel] *= ((d[far_heel] + depth_shift_mm) / d[far_heel])[:, None]
+        x[far_heel] *= ((d[far_heel] + far_heel_shift_mm) / d[far_heel])[:, None]
+        nh = ~far & np.isin(i, heels)
+        if f >= n_static:
+            x[nh] *= ((d[nh] + near_heel_shift_mm) / d[nh])[:, None]
         keep = ~(far & np.isin(i, ankle_toe))
         frames.append(x[keep])
         ids.append(i[keep])
+        near_heel.append(int(i[nh][0]) if nh.any() else -1)
     start = label_static_frame(frames[n_static - 1], ground)
     walk = label_walk(
-        frames[n_static:],
-        tr.timestamps_us[n_static:] * 1e-6,
-        model,
-        ground,
+        frames[n_static:], tr.timestamps_us[n_static:] * 1e-6, model, ground, params,
         first_direction=1 if np.cos(start.facing) > 0 else -1,
-    )
+    )  # fmt: skip
+    return walk, ids, near_heel, n_static, names
+
+
+@pytest.mark.parametrize("depth_shift_mm", [-150.0, 50.0])
+def test_lone_far_heel_is_still_the_heel(depth_shift_mm):
+    # Rendered side views show only the far foot's HEEL (its ANKLE and TOE face away from the
+    # camera), often read at the near foot's depth (Alg. 3's nearest layer, ~150 mm in front)
+    # or a little deep. With no other far-foot marker to fit, it was named ANKLE (-150 mm:
+    # 235 of 494 frames before the ANKLE's height floor, 12 after) or TOE (+50 mm: 235 of 494);
+    # with the far-lateral cost, 0 of 494 in both.
+    walk, ids, _, n_static, names = _side_view_walk(far_heel_shift_mm=depth_shift_mm)
+    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
     heel_labels = [
         MARKER_NAMES[m][2:]
-        for j, f in enumerate(range(n_static, len(frames)))
+        for j, f in enumerate(range(n_static, len(ids)))
         for m, k in enumerate(walk.index[j])
         if k >= 0 and ids[f][k] in heels
     ]
@@ -291,39 +314,13 @@ def test_sagittal_planes_are_re_measured_when_the_static_trial_misjudged_the_mid
 
 
 def _near_heel_named_far(cap):
-    """(frames, share named far) of a walk whose near heel is read 220 mm deep (on the floor
-    behind it) and whose far foot shows only its HEEL, labelled with ``near_far_foot_cap``."""
-    sim = simulate_session(SessionConfig(seed=2, n_passes=2, static_s=1.5))
-    tr = sim.truth
-    ground = Ground(
-        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    """(frames, share named far) of the near heel of a side-view walk whose near heel is read
+    220 mm deep (on the floor behind it), labelled with ``near_far_foot_cap``."""
+    walk, ids, near_heel, n_static, names = _side_view_walk(
+        near_heel_shift_mm=220.0, params=LabellingParams(near_far_foot_cap=cap)
     )
-    det = truth_detections(tr, ground, np.random.default_rng(0), miss_rate=0, false_blob_rate=0)
-    names = list(tr.marker_names)
-    n_static = sim.header.phases[0].end_frame + 1
-    model = build_subject_model(det.xyz_mm[:n_static], ground)
-    ankle_toe = [names.index(n) for n in names if n[2:] in ("ANKLE", "TOE")]
-    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
-    frames, ids, near_heel = [], [], []
-    for f, (x, i) in enumerate(zip(det.xyz_mm, det.truth_index, strict=True)):
-        d = x @ ground.depth_direction
-        far = d > np.median(np.asarray(tr.marker_xyz_mm[f]) @ ground.depth_direction)
-        x = x.copy()
-        nh = ~far & np.isin(i, heels)
-        if f >= n_static:  # read on the floor behind
-            x[nh] *= ((d[nh] + 220.0) / d[nh])[:, None]
-        keep = ~(far & np.isin(i, ankle_toe))
-        frames.append(x[keep])
-        ids.append(i[keep])
-        near_heel.append(int(i[nh][0]) if nh.any() else -1)
-    start = label_static_frame(frames[n_static - 1], ground)
-    params = LabellingParams(near_far_foot_cap=cap)
-    walk = label_walk(
-        frames[n_static:], tr.timestamps_us[n_static:] * 1e-6, model, ground, params,
-        first_direction=1 if np.cos(start.facing) > 0 else -1,
-    )  # fmt: skip
     named, far_named = 0, 0
-    for j, f in enumerate(range(n_static, len(frames))):
+    for j, f in enumerate(range(n_static, len(ids))):
         if near_heel[f] < 0 or walk.direction[j] == 0:
             continue
         for m, k in enumerate(walk.index[j]):

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from telegait.gait.gaps import find_gaps
 from telegait.gait.model import MARKER_NAMES, Ground
 from telegait.params import LabellingParams
 
@@ -70,32 +71,18 @@ def swing_runs(
     t = np.asarray(t_s, dtype=np.float64)
     a = np.array(along_mm, dtype=np.float64)
     for col in a.T:  # a marker hidden for a few frames (behind the other leg) still moves
-        ok = np.isfinite(col)
-        for g0, g1 in _gaps(ok, max_gap_frames):
-            col[g0:g1] = np.interp(t[g0:g1], t[[g0 - 1, g1]], col[[g0 - 1, g1]])
+        for g0, g1 in find_gaps(~np.isfinite(col)):
+            if g0 > 0 and g1 < col.size and g1 - g0 <= max_gap_frames:
+                col[g0:g1] = np.interp(t[g0:g1], t[[g0 - 1, g1]], col[[g0 - 1, g1]])
     with np.errstate(invalid="ignore"):
         speed = np.abs(np.gradient(a, t, axis=0))
     seen = np.isfinite(speed).any(axis=1)
     slowest = np.full(a.shape[0], 0.0)
     slowest[seen] = np.nanmin(speed[seen], axis=1)
-    m = np.diff(np.concatenate([[0], (slowest >= min_speed_mm_s).astype(np.int8), [0]]))
-    runs = zip(np.flatnonzero(m == 1).tolist(), np.flatnonzero(m == -1).tolist(), strict=True)
     return [
         (a0, b0)
-        for a0, b0 in runs
+        for a0, b0 in find_gaps(slowest >= min_speed_mm_s)
         if b0 - a0 >= min_frames and slowest[a0:b0].max() >= peak_speed_mm_s
-    ]
-
-
-def _gaps(seen: NDArray[np.bool_], max_frames: int) -> list[tuple[int, int]]:
-    """(start, end-exclusive) of the runs of unseen frames between two seen ones, at most
-    ``max_frames`` long."""
-    m = np.diff(np.concatenate([[1], seen.astype(np.int8), [1]]))
-    starts, ends = np.flatnonzero(m == -1), np.flatnonzero(m == 1)
-    return [
-        (int(a), int(b))
-        for a, b in zip(starts, ends, strict=True)
-        if a > 0 and b < seen.size and b - a <= max_frames
     ]
 
 
