@@ -273,7 +273,8 @@ def labelling(result, truth, scene) -> dict:
         g = det.index
         if not in_passes(det.timestamp_us * 1e-6, truth.passes):
             continue
-        ids = match_detections(det.uv_px, np.asarray(truth.marker_uv_px[g])[order])
+        frac = np.asarray(truth.marker_visible_fraction[g])[order]
+        ids = match_detections(det.uv_px, np.asarray(truth.marker_uv_px[g])[order], 3.0, frac)
         required = np.asarray(truth.marker_visible[g])[order] & np.isin(np.arange(len(names)), ids)
         merged = merged_markers(det.uv_px, np.asarray(truth.marker_uv_px[g])[order], ids)
         errs = label_errors(result.labels.index[i], ids, required, names, merged)

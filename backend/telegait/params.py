@@ -1245,6 +1245,19 @@ class LabellingParams(_Frozen):
         "frames fully labelled 96.4 / 97.4 / 97.7 % with 8 / 4 / 2 (2 on the upper markers "
         "too swapped a walk's shoulders)",
     )
+    far_far_foot_cap: float = _param(
+        8.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        gt=0,
+        meaning="Most naming far a foot detection whose depth is farther than its plane can "
+        "cost; below none_cost, so such a marker is labelled rather than dropped",
+        source="not in the paper: a far heel's depth track follows the floor behind it in "
+        "swing (150-400 mm deep). 16 rendered bench walks (bench_gait.py, 2026-12-13): in-pass "
+        "frames fully labelled 97.7 / 98.6 / 98.5 % at 16 (side_cap) / 4 / 8; Table IV "
+        "stance / swing 0.87 / 1.30, 0.93 / 1.37, 0.85 / 1.27 %",
+    )
     foot_pair_sd_mm: float = _param(
         15.0,
         symbol="-",

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.ndimage import median_filter
 
-from telegait.gait.labelling_eval import score_labels, truth_detections
+from telegait.gait.labelling_eval import match_detections, score_labels, truth_detections
 from telegait.gait.labelling_offline import label_walk
 from telegait.gait.model import MARKER_NAMES, Ground, build_subject_model, label_static_frame
 from telegait.gait.tracklets import link_tracklets
@@ -339,3 +339,82 @@ def test_near_heel_read_on_the_floor_behind_it_is_still_the_near_heel():
     named, far = _near_heel_named_far(LabellingParams().near_far_foot_cap)
     assert named > 200 and far <= 0.01
     assert _near_heel_named_far(8.0)[1] > 0.05
+
+
+def _far_heel_labelled(far_far_foot_cap):
+    """Share of the far HEEL's walking detections labelled as it, its depth read 250 mm deep."""
+    walk, ids, near_heel, n_static, names = _side_view_walk(
+        far_heel_shift_mm=250.0, params=LabellingParams(far_far_foot_cap=far_far_foot_cap)
+    )
+    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
+    found = named = 0
+    for j, f in enumerate(range(n_static, len(ids))):
+        if walk.direction[j] == 0:
+            continue
+        for k, t in enumerate(ids[f]):
+            if t in heels and t != near_heel[f]:
+                found += 1
+                named += [MARKER_NAMES[m] for m, kk in enumerate(walk.index[j]) if kk == k] == [
+                    names[t]
+                ]
+    return found, named / found
+
+
+def test_far_heel_read_on_the_floor_behind_it_is_still_the_far_heel():
+    # On rendered walks a far heel's depth track follows the floor behind it in swing
+    # (150-400 mm deep, hemiparetic bench walk s7: 69 frames in a row). At side_cap (16) it
+    # cost more than leaving it out (none_cost 9): 10 of 234 detections labelled here; at the
+    # far foot's own cap (8), 225 of 234.
+    found, share = _far_heel_labelled(LabellingParams().far_far_foot_cap)
+    assert found > 200 and share > 0.95
+    assert _far_heel_labelled(LabellingParams().side_cap)[1] < 0.2
+
+
+def test_a_blob_is_the_marker_in_view_before_one_hidden_behind_it():
+    # The near hip in view and the far hip behind it project 0.4 px apart: the blob is the
+    # near hip's even where its centre lies nearer the far hip's projection.
+    blob = np.array([[100.0, 50.0]])
+    markers = np.array([[100.3, 50.0], [100.1, 50.0]])  # near (in view), far (behind)
+    assert match_detections(blob, markers).tolist() == [1]
+    assert match_detections(blob, markers, 3.0, np.array([0.9, 0.0])).tolist() == [0]
+    assert match_detections(blob, markers, 3.0, np.array([0.3, 0.0])).tolist() == [0]
+    # A hidden marker still takes a blob that nothing in view is near.
+    assert match_detections(blob, markers[1:], 3.0, np.array([0.0])).tolist() == [0]
+
+
+def test_legs_are_labelled_in_frames_without_a_shoulder_or_hip_detection():
+    # A missed near shoulder with the hand over the near hip leaves a frame with no SHO or
+    # HIP detection: the trunk's position along the line is then its neighbours', and the
+    # legs keep their labels (such a frame was left wholly unlabelled).
+    sim = simulate_session(SessionConfig(seed=1, n_passes=1, static_s=1.5))
+    tr = sim.truth
+    ground = Ground(
+        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    )
+    det = truth_detections(tr, ground, np.random.default_rng(0), miss_rate=0, false_blob_rate=0)
+    names = list(tr.marker_names)
+    n_static = sim.header.phases[0].end_frame + 1
+    model = build_subject_model(det.xyz_mm[:n_static], ground)
+    t = tr.timestamps_us * 1e-6
+    a, b, _ = tr.passes[0]
+    in_pass = np.flatnonzero((t > a) & (t < b))
+    gutted = in_pass[len(in_pass) // 3 :: 7][:8]
+    upper = [names.index(n) for n in names if n[2:] in ("SHO", "HIP")]
+    frames, ids = [], []
+    for f, (x, i) in enumerate(zip(det.xyz_mm, det.truth_index, strict=True)):
+        keep = ~np.isin(i, upper) if f in gutted else np.ones(len(i), bool)
+        frames.append(x[keep])
+        ids.append(i[keep])
+    start = label_static_frame(frames[n_static - 1], ground)
+    walk = label_walk(
+        frames[n_static:], t[n_static:], model, ground,
+        first_direction=1 if np.cos(start.facing) > 0 else -1,
+    )  # fmt: skip
+    right = total = 0
+    for f in gutted:
+        for m, k in enumerate(walk.index[f - n_static]):
+            if k >= 0:
+                total += 1
+                right += names[ids[f][k]] == MARKER_NAMES[m]
+        assert total > 0, f"frame {f} left unlabelled"
+    assert right == total and total >= 4 * len(gutted)

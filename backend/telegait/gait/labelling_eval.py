@@ -186,12 +186,19 @@ def score_labels(
 
 
 def match_detections(
-    uv_px: NDArray[np.float64], truth_uv_px: NDArray[np.float64], max_px: float = 3.0
+    uv_px: NDArray[np.float64],
+    truth_uv_px: NDArray[np.float64],
+    max_px: float = 3.0,
+    visible_fraction: NDArray[np.float64] | None = None,
 ) -> NDArray[np.int64]:
     """Truth marker of each rendered detection: one to one, nearest first, within ``max_px``.
 
     Every truth marker takes part, visible or not: a detection of a marker less than half
-    visible is that marker, not a false blob (docs/labelling.md, scoring note).
+    visible is that marker, not a false blob (docs/labelling.md, scoring note). With
+    ``visible_fraction``, the markers at least half visible are matched first, then those
+    partly visible, then the hidden ones: a blob within reach of a marker in view and of one
+    hidden behind it (the far hip behind the near hip, the far heel behind the near toe) is
+    the one in view's.
 
     Parameters
     ----------
@@ -200,6 +207,8 @@ def match_detections(
     truth_uv_px : ndarray of shape (M, 2)
         Truth markers' projected centres, px (NaN = outside the image).
     max_px : float
+    visible_fraction : ndarray of shape (M,), optional
+        Share of each marker's projected disc in view (the simulator's truth).
 
     Returns
     -------
@@ -216,9 +225,15 @@ def match_detections(
     out = np.full(len(uv), -1, np.int64)
     d = np.linalg.norm(uv[:, None, :] - tr[None, :, :], axis=2)
     d = np.where(np.isfinite(d), d, np.inf)
+    d = np.where(d <= max_px, d, np.inf)
+    if visible_fraction is not None:
+        # Tiers 0 (>= half in view), 1 (partly), 2 (hidden), each 4 max_px after the last.
+        frac = np.asarray(visible_fraction, dtype=np.float64)
+        tier = np.where(frac >= 0.5, 0.0, np.where(frac > 0.0, 1.0, 2.0))
+        d = d + 4.0 * max_px * tier[None, :]
     for flat in np.argsort(d, axis=None):
         k, m = np.unravel_index(flat, d.shape)
-        if d[k, m] > max_px:
+        if not np.isfinite(d[k, m]):
             break
         if out[k] < 0 and m not in out:
             out[k] = m

@@ -279,6 +279,9 @@ def label_walk(
         # The median of the near SHO, HIP and KNEE estimates: one marker read on the wrong
         # depth layer (the HIP under the hand, a SHO read behind the shoulder) does not move it.
         mid_raw[i] = np.median(est)
+    # A frame without a SHO or HIP detection (a missed shoulder, the hand over the hip) takes
+    # the trunk's position between its neighbours', so its legs are still labelled.
+    trunk_a = _fill(trunk_a, np.nan)
     a_s = uniform_filter1d(_fill(trunk_a, 0.0), 9, mode="nearest")
     v = np.gradient(a_s, t_s) if n_f > 1 else np.zeros(n_f)
     direction, core = _directions(v, near_sho, t_s, first_direction, params)
@@ -654,6 +657,9 @@ class _FrameSolver:
             # heel's depth track can follow the floor behind it for a second or more.
             cap = self.params.near_far_foot_cap if base in _FOOT else self.params.near_far_cap
             return min(c, cap)
+        if not is_near and base in _FOOT:
+            # A far foot marker's depth track can follow the floor behind it in swing.
+            return min(c, self.params.far_far_foot_cap)
         return min(c, self.params.side_cap)
 
     def _foot_geometry(
