@@ -237,6 +237,39 @@ def table_iv(report, truth) -> dict[str, list[float]]:
     return pe
 
 
+def stride_errors(report, truth, scene, paretic_side: str | None) -> list[dict]:
+    """Per accepted stride matched to the truth (as :func:`table_iv`): the foot ("normal",
+    "paretic", "non-paretic"), its view in the pass ("near" / "far" side of the camera), the
+    signed errors (ms) of its heel strike, toe off and next heel strike, and its stance and
+    swing % errors: where Table IV's stance and swing errors come from."""
+    ground, _ = scene_ground(scene)
+    out = []
+    for st in report.strides:
+        if not st.accepted or st.values.get("stance_s") is None:
+            continue
+        rows = np.asarray(truth.strides[st.side])
+        i = int(np.argmin(np.abs(rows[:, 0] - st.heel_strike_s)))
+        if abs(rows[i, 0] - st.heel_strike_s) > 0.1:
+            continue
+        hs, stance, swing = rows[i, 0], rows[i, 3], rows[i, 4]
+        d = next((p[2] for p in truth.passes if p[0] <= hs <= p[1]), 0)
+        if not d:
+            continue
+        near = near_side(ground, 0.0 if d > 0 else np.pi)
+        foot = "normal" if paretic_side is None else (
+            "paretic" if st.side == paretic_side else "non-paretic")  # fmt: skip
+        out.append({
+            "foot": foot,
+            "view": "near" if st.side == near else "far",
+            "hs_ms": 1000.0 * (st.heel_strike_s - hs),
+            "to_ms": 1000.0 * (st.heel_strike_s + st.values["stance_s"] - hs - stance),
+            "next_hs_ms": 1000.0 * (st.next_heel_strike_s - hs - stance - swing),
+            "stance": 100.0 * abs(st.values["stance_s"] - stance) / stance,
+            "swing": 100.0 * abs(st.values["swing_s"] - swing) / swing,
+        })  # fmt: skip
+    return out
+
+
 def angle_rmse(result, truth, params: PipelineParams) -> dict[str, float]:
     """RMSE of hip, knee, ankle angles (both sides) inside the report's used passes vs truth."""
     sq: dict[str, list[float]] = {j: [] for j in ("hip", "knee", "ankle")}
@@ -314,7 +347,7 @@ def position_errors(result, truth, scene) -> dict[str, list[float]]:
     return out
 
 
-def run_walk(path: Path, scene) -> dict:
+def run_walk(path: Path, scene, paretic_side: str | None = None) -> dict:
     truth = load_truth(path)
     params = PipelineParams()
     with open_recording(path) as rec:
@@ -336,6 +369,7 @@ def run_walk(path: Path, scene) -> dict:
                 res["missed"][k][key] += v
             res["n_true"][key] += len(e) + sum(m.values())
     res["pe"] = table_iv(rep, truth)
+    res["strides"] = stride_errors(rep, truth, scene, paretic_side)
     res["n_acc"] = {s: sum(st.accepted and st.side == s for st in rep.strides) for s in "RL"}
     res["n_steady"] = steady_strides(truth)
     res["rmse"] = angle_rmse(result, truth, params)
@@ -547,6 +581,30 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
                      f" | {sum(nr)} / {sum(nl)} ({min(nr)} / {min(nl)}) |")  # fmt: skip
     lines += [
         "",
+        "### Where the stance and swing errors come from: by foot and view",
+        "",
+        "Accepted strides by foot (hemiparetic walks: paretic / non-paretic) and by where the "
+        "foot was in its pass (near or far side of the camera; the far foot is seen by its "
+        "HEEL marker alone, so its toe off is inferred: docs/gait.md). Signed errors, mean "
+        "(SD) ms; stance and swing mean % error.",
+        "",
+        "| foot | view | strides | heel strike | toe off | next heel strike | stance % | swing % |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    every_stride = [x for r in results for x in r["strides"]]
+    for foot in ("normal", "paretic", "non-paretic"):
+        for view in ("near", "far"):
+            sel = [x for x in every_stride if x["foot"] == foot and x["view"] == view]
+            if not sel:
+                continue
+            cells = [
+                f"{fmt(np.mean([x[k] for x in sel]))} ({fmt(np.std([x[k] for x in sel]))})"
+                for k in ("hs_ms", "to_ms", "next_hs_ms")
+            ]
+            pct = [fmt(np.mean([x[k] for x in sel]), 2) for k in ("stance", "swing")]
+            lines.append(f"| {foot} | {view} | {len(sel)} | " + " | ".join(cells + pct) + " |")
+    lines += [
+        "",
         "## Heel-strike and toe-off timing (|error|, true events inside the passes)",
         "",
         "| gait | HS median ms | HS within 33 ms | TO median ms | TO within 33 ms | true HS / TO "
@@ -687,7 +745,9 @@ def main(args) -> None:
     results = []
     for w in walks:
         t0 = time.perf_counter()
-        results.append(run_walk(cached(session_config(*w)), scene))
+        config = session_config(*w)
+        paretic = config.walking.paretic_side if config.gait == "hemiparetic" else None
+        results.append(run_walk(cached(config), scene, paretic))
         print(f"{w}: {results[-1]['status']} in {time.perf_counter() - t0:.0f} s", flush=True)
     spd = None if args.no_speed else speed(cached(SPEED_SESSION), scene)
     text = report(walks, results, scene, load_truth(cal_path), spd, load_before, load_average(),
