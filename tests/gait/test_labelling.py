@@ -124,6 +124,39 @@ def test_frames_of_every_pass_are_labelled_and_turns_are_not_guessed(config, exp
     assert score_labels(assigned, det, turn).frames_no_wrong >= 0.95
 
 
+def _clean_detections(config, seed):
+    """A session's truth detections without misses or false blobs, and its static model.
+
+    Returns
+    -------
+    tr : SessionTruth
+    ground : Ground
+    det : TruthDetections
+    model : SubjectModel
+    n_static : int
+        Frames of the static trial.
+    """
+    sim = simulate_session(config)
+    tr = sim.truth
+    ground = Ground(
+        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    )
+    det = truth_detections(tr, ground, np.random.default_rng(seed), miss_rate=0, false_blob_rate=0)
+    n_static = sim.header.phases[0].end_frame + 1
+    model = build_subject_model(det.xyz_mm[:n_static], ground)
+    return tr, ground, det, model, n_static
+
+
+def _label_frames(frames, tr, ground, model, n_static, params=None):
+    """label_walk on the walking frames (detections (K_f, 3) per frame), facing as the last
+    static frame's."""
+    start = label_static_frame(frames[n_static - 1], ground)
+    return label_walk(
+        frames[n_static:], tr.timestamps_us[n_static:] * 1e-6, model, ground, params,
+        first_direction=1 if np.cos(start.facing) > 0 else -1,
+    )  # fmt: skip
+
+
 def _side_view_walk(far_heel_shift_mm=0.0, near_heel_shift_mm=0.0, params=None):
     """A walk labelled from truth detections as rendered side views give them: the far foot's
     ANKLE and TOE left out (they face away from the camera), the far HEEL's depth shifted by
@@ -141,15 +174,10 @@ def _side_view_walk(far_heel_shift_mm=0.0, near_heel_shift_mm=0.0, params=None):
     names : list of str
         Truth marker names.
     """
-    sim = simulate_session(SessionConfig(seed=2, n_passes=2, static_s=1.5))
-    tr = sim.truth
-    ground = Ground(
-        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    tr, ground, det, model, n_static = _clean_detections(
+        SessionConfig(seed=2, n_passes=2, static_s=1.5), 0
     )
-    det = truth_detections(tr, ground, np.random.default_rng(0), miss_rate=0, false_blob_rate=0)
     names = list(tr.marker_names)
-    n_static = sim.header.phases[0].end_frame + 1
-    model = build_subject_model(det.xyz_mm[:n_static], ground)
     ankle_toe = [names.index(n) for n in names if n[2:] in ("ANKLE", "TOE")]
     heels = [names.index(n) for n in names if n[2:] == "HEEL"]
     frames, ids, near_heel = [], [], []
@@ -166,11 +194,7 @@ def _side_view_walk(far_heel_shift_mm=0.0, near_heel_shift_mm=0.0, params=None):
         frames.append(x[keep])
         ids.append(i[keep])
         near_heel.append(int(i[nh][0]) if nh.any() else -1)
-    start = label_static_frame(frames[n_static - 1], ground)
-    walk = label_walk(
-        frames[n_static:], tr.timestamps_us[n_static:] * 1e-6, model, ground, params,
-        first_direction=1 if np.cos(start.facing) > 0 else -1,
-    )  # fmt: skip
+    walk = _label_frames(frames, tr, ground, model, n_static, params)
     return walk, ids, near_heel, n_static, names
 
 
@@ -208,15 +232,10 @@ def test_near_shoulder_read_behind_its_plane_is_never_named_far():
     # rendered sessions for the first seconds): alone in its band it looked like the far SHO
     # (capped far cost 4 < near cost 16) and was named so. A lone far-named detection in an
     # upper band now costs 6 more and a near marker read behind its plane at most 8.
-    sim = simulate_session(SessionConfig(seed=1, n_passes=2, static_s=1.5))
-    tr = sim.truth
-    ground = Ground(
-        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    tr, ground, det, model, n_static = _clean_detections(
+        SessionConfig(seed=1, n_passes=2, static_s=1.5), 1
     )
-    det = truth_detections(tr, ground, np.random.default_rng(1), miss_rate=0, false_blob_rate=0)
     names = list(tr.marker_names)
-    n_static = sim.header.phases[0].end_frame + 1
-    model = build_subject_model(det.xyz_mm[:n_static], ground)
     sho = [names.index("R_SHO"), names.index("L_SHO")]
     t = tr.timestamps_us * 1e-6
     frames = []
@@ -230,14 +249,7 @@ def test_near_shoulder_read_behind_its_plane_is_never_named_far():
             dn = x[near_sho] @ ground.depth_direction
             x[near_sho] *= ((dn + 140.0) / dn)[:, None]
         frames.append((x, i))
-    start = label_static_frame(frames[n_static - 1][0], ground)
-    walk = label_walk(
-        [x for x, _ in frames[n_static:]],
-        t[n_static:],
-        model,
-        ground,
-        first_direction=1 if np.cos(start.facing) > 0 else -1,
-    )
+    walk = _label_frames([x for x, _ in frames], tr, ground, model, n_static)
     named = [
         (MARKER_NAMES[m], names[i[k]])
         for j, (x, i) in enumerate(frames[n_static:])
@@ -386,15 +398,10 @@ def test_legs_are_labelled_in_frames_without_a_shoulder_or_hip_detection():
     # A missed near shoulder with the hand over the near hip leaves a frame with no SHO or
     # HIP detection: the trunk's position along the line is then its neighbours', and the
     # legs keep their labels (such a frame was left wholly unlabelled).
-    sim = simulate_session(SessionConfig(seed=1, n_passes=1, static_s=1.5))
-    tr = sim.truth
-    ground = Ground(
-        tr.floor_normal, tr.floor_offset_mm, tr.line_direction, sim.scene.to_camera(np.zeros(3))
+    tr, ground, det, model, n_static = _clean_detections(
+        SessionConfig(seed=1, n_passes=1, static_s=1.5), 0
     )
-    det = truth_detections(tr, ground, np.random.default_rng(0), miss_rate=0, false_blob_rate=0)
     names = list(tr.marker_names)
-    n_static = sim.header.phases[0].end_frame + 1
-    model = build_subject_model(det.xyz_mm[:n_static], ground)
     t = tr.timestamps_us * 1e-6
     a, b, _ = tr.passes[0]
     in_pass = np.flatnonzero((t > a) & (t < b))
@@ -405,11 +412,7 @@ def test_legs_are_labelled_in_frames_without_a_shoulder_or_hip_detection():
         keep = ~np.isin(i, upper) if f in gutted else np.ones(len(i), bool)
         frames.append(x[keep])
         ids.append(i[keep])
-    start = label_static_frame(frames[n_static - 1], ground)
-    walk = label_walk(
-        frames[n_static:], t[n_static:], model, ground,
-        first_direction=1 if np.cos(start.facing) > 0 else -1,
-    )  # fmt: skip
+    walk = _label_frames(frames, tr, ground, model, n_static)
     right = total = 0
     for f in gutted:
         for m, k in enumerate(walk.index[f - n_static]):
