@@ -1258,6 +1258,20 @@ class LabellingParams(_Frozen):
         "frames fully labelled 97.7 / 98.6 / 98.5 % at 16 (side_cap) / 4 / 8; Table IV "
         "stance / swing 0.87 / 1.30, 0.93 / 1.37, 0.85 / 1.27 %",
     )
+    near_foot_missing_cost: float = _param(
+        2.0,
+        symbol="-",
+        unit="cost",
+        algorithm="5",
+        ge=0,
+        meaning="Cost of each of the near foot's ANKLE, HEEL and TOE a frame's labelling leaves "
+        "unnamed (the near foot shows all three; a frame without a detection for one pays it "
+        "whatever it chooses)",
+        source="not in the paper: 16 rendered bench walks (bench_gait.py, 2026-12-13): in-pass "
+        "frames fully labelled 98.7 / 98.9 / 99.1 / 99.1 % at 0 / 1 / 2 / 4 (hemiparetic s7: a "
+        "near heel read behind its plane named the far heel, the standing far heel left out); "
+        "Table IV swing 1.27 -> 1.36 % at 2, from the heel-strike offset of s7 (docs/gait.md)",
+    )
     foot_pair_sd_mm: float = _param(
         15.0,
         symbol="-",

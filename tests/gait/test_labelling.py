@@ -421,3 +421,38 @@ def test_legs_are_labelled_in_frames_without_a_shoulder_or_hip_detection():
                 right += names[ids[f][k]] == MARKER_NAMES[m]
         assert total > 0, f"frame {f} left unlabelled"
     assert right == total and total >= 4 * len(gutted)
+
+
+def _heels_named(near_foot_missing_cost):
+    """Near heels named otherwise and far heels named right, both heels read 150 mm deep."""
+    walk, ids, near_heel, n_static, names = _side_view_walk(
+        far_heel_shift_mm=150.0,
+        near_heel_shift_mm=150.0,
+        params=LabellingParams(near_foot_missing_cost=near_foot_missing_cost),
+    )
+    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
+    near_wrong = far_right = n_near = n_far = 0
+    for j, f in enumerate(range(n_static, len(ids))):
+        if walk.direction[j] == 0:
+            continue
+        for k, t in enumerate(ids[f]):
+            labels = [MARKER_NAMES[m] for m, kk in enumerate(walk.index[j]) if kk == k]
+            if t == near_heel[f]:
+                n_near += 1
+                near_wrong += bool(labels) and labels != [names[t]]
+            elif t in heels:
+                n_far += 1
+                far_right += labels == [names[t]]
+    return near_wrong / n_near, far_right / n_far
+
+
+def test_a_near_heel_read_deep_beside_its_ankle_and_toe_is_not_named_the_far_heel():
+    # Hemiparetic bench walk s7: the near heel's depth track lay 100-320 mm behind its plane
+    # for a second, and with the standing far heel also read deep, naming the near heel the
+    # far heel (and leaving the far heel out) cost 0.4 less than the truth. A near foot shows
+    # all three markers, so leaving one unnamed now costs. Measured here: 248 of 259 near
+    # heels named the far heel without that cost, 22 with it (far heels right: 0 / 230 of 235).
+    near_wrong, far_right = _heels_named(LabellingParams().near_foot_missing_cost)
+    assert near_wrong < 0.15 and far_right > 0.95
+    near_wrong, far_right = _heels_named(0.0)
+    assert near_wrong > 0.8 and far_right < 0.1

@@ -562,6 +562,12 @@ def _foot_assignments(
     return feet, np.array(costs), np.array(sets, np.int64).reshape(-1, 2)
 
 
+@cache
+def _near_counts(k: int) -> NDArray[np.float64]:
+    """How many near-foot labels each of :func:`_foot_assignments`' assignments names, (A,)."""
+    return np.array([len(jn) for jn, _ in _foot_assignments(k, 0.0)[0]], np.float64)
+
+
 def _foot_pair_terms(pair: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """The pair costs of :func:`_best_foot_bases`' sums, gathered once per frame.
 
@@ -798,6 +804,9 @@ class _FrameSolver:
         # The first assignment of least cost, summed as (unlabelled + near) + far. (All costs
         # are >= 0: this is the choice the sequential search with pruning made.)
         total = none_cost + least[0, sets[:, 0]] + least[1, sets[:, 1]]
+        # A near foot shows all three markers: one of them not named where a detection could
+        # be it costs (the near heel read behind its plane was named the far heel).
+        total = total + p.near_foot_missing_cost * (3 - _near_counts(len(cands)))
         a = int(np.argmin(total))
         if total[a] < np.inf:
             (jn, jf), (gn, gf) = feet[a], sets[a]
