@@ -53,6 +53,7 @@ from telegait.gait.pipeline import analyse_session, scene_ground  # noqa: E402
 from telegait.params import PipelineParams  # noqa: E402
 from telegait.recording import RecordingWriter, open_recording  # noqa: E402
 from telegait.simulate import (  # noqa: E402
+    RENDER_VERSION,
     CalibrationConfig,
     GaitConfig,
     SessionConfig,
@@ -102,9 +103,11 @@ def session_config(gait, seed, speed, cadence, height, n_passes, direction) -> S
 
 
 def cached(config: SessionConfig | CalibrationConfig) -> Path:
-    """The rendered recording of ``config`` (rendered into the cache on first use)."""
+    """The rendered recording of ``config`` (rendered into the cache on first use; keyed on
+    the configuration and the simulator's ``RENDER_VERSION``)."""
     kind = "session" if isinstance(config, SessionConfig) else "calibration"
-    key = hashlib.sha256(f"{kind}:{config.model_dump_json()}".encode()).hexdigest()[:16]
+    text = f"{kind}:{config.model_dump_json()}:render {RENDER_VERSION}"
+    key = hashlib.sha256(text.encode()).hexdigest()[:16]
     path = CACHE / f"{kind}-{key}.tgr"
     while not path.exists() and _rendering_elsewhere(path):
         time.sleep(5.0)

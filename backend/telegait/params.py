@@ -1312,14 +1312,18 @@ class LabellingParams(_Frozen):
         source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
     )
     upper_short_factor: float = _param(
-        5.0,
+        4.0,
         symbol="-",
         unit="-",
         algorithm="5",
         ge=0,
         meaning="short_track_cost is this many times higher for SHO, HIP and KNEE, which are "
-        "always tracked",
-        source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
+        "always tracked; below none_cost / short_track_cost, so a lone upper detection where "
+        "its marker should be is labelled",
+        source="not in the paper: hand-set on simulated walks (docs/labelling.md); 5 -> 4 on "
+        "2026-12-13: at 5 (10 > none_cost 9) a near hip back from under the hand for two "
+        "frames, each its own tracklet, was left out; 16 rendered bench walks 99.1 -> 99.2 % "
+        "of in-pass frames, Table IV unchanged",
     )
     tracklet_vote_cost: float = _param(
         8.0,

@@ -18,7 +18,12 @@ from telegait.simulate.preview import preview
 from telegait.simulate.session import SimulatedSession, simulate_session
 from telegait.simulate.truth import CalibrationTruth, SessionTruth
 
+# What the same configuration renders: raised by any change to the frames or the truth a
+# configuration gives (caches of rendered sessions key on it). 2: markers hide each other.
+RENDER_VERSION = 2
+
 __all__ = [
+    "RENDER_VERSION",
     "CalibrationConfig",
     "CalibrationTruth",
     "GaitConfig",

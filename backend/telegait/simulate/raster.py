@@ -162,12 +162,14 @@ class SphereCoverage:
 def sphere_coverage(
     camera: CameraModel, instants: list[Instant], supersampling: int
 ) -> SphereCoverage:
-    """Supersampled coverage of every sphere at every instant, occluded by the capsules.
+    """Supersampled coverage of every sphere at every instant, occluded by the capsules and
+    the other spheres.
 
     Each sphere gets a square pixel window around its projected centre; each pixel is
-    split into ``supersampling``^2 sub-pixels whose rays are tested against the sphere
-    and against every capsule that can cover part of the sphere (a sub-sample counts
-    when the sphere is nearer). Sub-samples well outside the projected disc are skipped.
+    split into ``supersampling``^2 sub-pixels whose rays are tested against the sphere,
+    against every capsule that can cover part of the sphere and against every other sphere
+    (a sub-sample counts when the sphere is the nearest). Sub-samples well outside the
+    projected disc are skipped.
     """
     n_j = len(instants)
     centres = np.stack([i.sphere_c for i in instants])  # (J, S, 3)
@@ -201,7 +203,9 @@ def sphere_coverage(
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     t_sph = ray_spheres_paired(dirs, centres.reshape(-1, 3)[js], np.tile(radii, n_j)[js])
     hit = np.isfinite(t_sph)
-    occluded = _occluded(instants, dirs, t_sph, hit, js)
+    occluded = _occluded(instants, dirs, t_sph, hit, js) | _behind_spheres(
+        centres, radii, dirs, t_sph, hit, js
+    )
     n_cells = n_j * n_s * size * size
     norm = 1.0 / (ss * ss)
     hit_frac = np.bincount(cell, weights=hit * norm, minlength=n_cells)
@@ -266,6 +270,41 @@ def _occluded(
     )
     occluded[sample[t_cap < t_sph[sample]]] = True
     return occluded
+
+
+def _behind_spheres(
+    centres_mm: NDArray[np.float64],
+    radii_mm: NDArray[np.float64],
+    dirs: NDArray[np.float64],
+    t_sph: NDArray[np.float64],
+    hit: NDArray[np.bool_],
+    js: NDArray[np.int64],
+) -> NDArray[np.bool_]:
+    """Which sub-sample rays (N,) meet another sphere of their instant before their own.
+
+    A marker behind another one (the far hip straight behind the near hip marker) is hidden
+    by it as by the body: one blob in the image, the nearer marker's.
+
+    Parameters
+    ----------
+    centres_mm : ndarray of shape (J, S, 3)
+    radii_mm : ndarray of shape (S,)
+    dirs : ndarray of shape (N, 3)
+        Unit sample rays.
+    t_sph : ndarray of shape (N,)
+        Distance along each ray to its own sphere (inf = missed).
+    hit : ndarray of shape (N,), bool
+    js : ndarray of shape (N,), int
+        Flat (instant, sphere) index of every sample.
+    """
+    n_s = centres_mm.shape[1]
+    out = np.zeros(hit.shape[0], dtype=bool)
+    idx = np.flatnonzero(hit)
+    j, s = np.divmod(js[idx], n_s)
+    for other in range(n_s):
+        t = ray_spheres_paired(dirs[idx], centres_mm[j, other], radii_mm[other])
+        out[idx[(s != other) & (t < t_sph[idx])]] = True
+    return out
 
 
 def _may_occlude(
