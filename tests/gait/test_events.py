@@ -12,6 +12,7 @@ from telegait.gait.events import (
     find_plateaus,
     fit_foot_model,
     kink_time_s,
+    marker_strike_offset_s,
     nonnegative_two_term_residual,
     polynomial_residual_ss,
     quantise,
@@ -388,3 +389,17 @@ def test_heel_rocker_point_is_found_past_windows_that_are_no_rotation_about_it()
         windows.append((j, np.arange(20)))
     a, b = _fit_still_point(feet, windows)
     assert abs(a - 48.0) < 1.5 and abs(b) < 1.5
+
+
+def test_the_marker_to_rocker_strike_offset_comes_from_the_feet_on_their_lines():
+    # A circumducting foot's HEEL marker strikes shift with its swinging plane: its
+    # differences (60 ms here) are not the other foot's (40 ms). The median over both tips
+    # between the two with the counts; from the foot on its line it is that foot's.
+    rocker = {"R": [1.04, 2.04, None, 3.04, 4.04], "L": [1.56, 2.56, 3.56, 4.56, 5.56, 6.56]}
+    marker = {"R": [1.0, 2.0, 2.5, 3.0, 4.0], "L": [1.5, 2.5, 3.5, 4.5, 5.5, 6.5]}
+    assert marker_strike_offset_s(rocker, marker) == pytest.approx(0.06)
+    assert marker_strike_offset_s(rocker, marker, ["R"]) == pytest.approx(0.04)
+    # Too few strikes on the chosen feet: both feet's; too few on both: none.
+    assert marker_strike_offset_s(rocker, marker, []) == pytest.approx(0.06)
+    short = {"R": [1.04, 2.04], "L": [None]}
+    assert marker_strike_offset_s(short, {"R": [1.0, 2.0], "L": [1.5]}, ["R"]) is None

@@ -204,3 +204,13 @@ def test_locating_frames_in_one_batch_equals_locating_each_frame_alone():
         for mode in ("top", "bottom"):
             np.testing.assert_array_equal(out[mode], alone[mode])
     assert not np.array_equal(batch[0]["top"], batch[2]["top"][[0, 1, 2]])  # other depth
+
+
+def test_the_circumducting_paretic_foot_is_named_in_the_trajectories():
+    # The paretic foot swings 50 mm out; its planes follow (telegait.gait.foot_planes) and the
+    # trajectories say so, so its HEEL-marker strikes do not give the marker-to-rocker offset.
+    sim = simulate_session(SessionConfig(seed=4, gait="hemiparetic", n_passes=3, static_s=1.0))
+    rec = SimpleNamespace(header=sim.header, frames=sim.frames)
+    result = analyse_session(rec, _scene(sim))
+    assert result.trajectories is not None
+    assert result.trajectories.circumducting_sides == (sim.config.walking.paretic_side,)

@@ -530,7 +530,10 @@ def _foot_events(
             )
             for s in SIDES
         }
-    return rocker_events(tr.t_s, coarse, heel_pt, toe_pt, marker, raw_toe, params.events).events
+    offset_sides = [s for s in SIDES if s not in tr.circumducting_sides]
+    return rocker_events(
+        tr.t_s, coarse, heel_pt, toe_pt, marker, raw_toe, params.events, offset_sides
+    ).events
 
 
 def sagittal_mm(xyz_mm: NDArray[np.float64], lateral: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -38,6 +38,7 @@ off (the toe stays on the floor during heel rise). Event times are sub-frame:
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -1091,6 +1092,7 @@ def rocker_events(
     marker_events: dict[str, FootEvents],
     raw_toe_point_xyz_mm: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
     params: EventParams | None = None,
+    offset_sides: Collection[str] | None = None,
 ) -> RockerEvents:
     """Heel strikes and toe offs timed at the kinks of the rocker points' 3D trajectories.
 
@@ -1122,6 +1124,8 @@ def rocker_events(
 
     ``params`` (default ``EventParams()``) gives the kink fits' windows and degrees, the largest
     shift a refinement may make and the forefoot speed that seeds a toe-off search.
+    ``offset_sides`` are the feet whose strikes give the marker-to-rocker-point offset
+    (:func:`marker_strike_offset_s`; None: both).
     """
     params = params or EventParams()
     hs_pt: dict[str, list[float | None]] = {}
@@ -1132,8 +1136,7 @@ def rocker_events(
         ]
         mk = marker_events[s].heel_strike_s
         hs_mk[s] = [_nearest_or_none(mk, float(t), 0.1) for t in ev.heel_strike_s]
-    diffs = [p - m for s in coarse for p, m in zip(hs_pt[s], hs_mk[s], strict=True) if p and m]
-    offset = float(np.median(diffs)) if len(diffs) >= 3 else None
+    offset = marker_strike_offset_s(hs_pt, hs_mk, offset_sides)
     # Toe offs seen on the forefoot point: the Alg. 6 ones, and after each heel rise without
     # one, the first sample where the point moves faster than toe_lift_speed_mm_s.
     to_seen: dict[str, list[float]] = {}
@@ -1213,6 +1216,44 @@ def rocker_events(
             toe_off_s=np.asarray(sorted(to), dtype=np.float64),
         )
     return RockerEvents(events, offset, interval, opp_interval, n_inferred)
+
+
+def marker_strike_offset_s(
+    rocker_s: dict[str, list[float | None]],
+    marker_s: dict[str, list[float | None]],
+    sides: Collection[str] | None = None,
+) -> float | None:
+    """The median (rocker-point strike - HEEL-marker strike) over the strikes both give, s.
+
+    Taken over ``sides`` where those have 3 or more such strikes, else over every side (None
+    below 3). A circumducting foot's HEEL marker is put on a plane that swings out with it, and
+    its marker strikes shift with that placement: on the hemiparetic bench walks the paretic
+    foot's differences were 46-62 ms and the other foot's 32-41 ms, and the median over both
+    tipped between the two (s7: 41 -> 55 ms after a labelling change) and moved every strike
+    seen by the HEEL marker alone with it; those want 36-47 ms.
+
+    Parameters
+    ----------
+    rocker_s, marker_s : dict of side to list of (float or None)
+        Per side, each strike as timed on the heel rocker point and by the HEEL marker (None =
+        not seen), in the same order.
+    sides : collection of str, optional
+
+    Examples
+    --------
+    >>> p = {"R": [1.04, 2.04, 3.04], "L": [1.56, 2.56, 3.56, 4.56]}
+    >>> m = {"R": [1.0, 2.0, 3.0], "L": [1.5, 2.5, 3.5, 4.5]}
+    >>> round(marker_strike_offset_s(p, m), 3), round(marker_strike_offset_s(p, m, ["R"]), 3)
+    (0.06, 0.04)
+    """
+    diffs = {
+        s: [p - m for p, m in zip(rocker_s[s], marker_s[s], strict=True) if p and m]
+        for s in rocker_s
+    }
+    chosen = [d for s, v in diffs.items() if sides is None or s in sides for d in v]
+    if len(chosen) < 3:
+        chosen = [d for v in diffs.values() for d in v]
+    return float(np.median(chosen)) if len(chosen) >= 3 else None
 
 
 def _other(side: str, sides: dict[str, FootEvents]) -> str | None:

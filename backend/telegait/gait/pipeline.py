@@ -556,9 +556,15 @@ def _analyse_markers(
                 np.stack([loc[m][k] for m, k in zip(modes, idx, strict=True) if k >= 0])
             )
             first[f, ok] = first_xyz[idx[ok]]
-    plane_d = swinging_foot_planes(
+    swung = swinging_foot_planes(
         plane_d, relocated, t_arr, labels.mid_depth_mm - labels.trunk_sway_mm, ground, lp
     )
+    with np.errstate(invalid="ignore"):
+        circumducting = tuple(
+            s for s in "RL"
+            if np.any(np.nan_to_num(swung - plane_d)[:, [n[0] == s for n in MARKER_NAMES]])
+        )  # fmt: skip
+    plane_d = swung
     xyz_list: list[NDArray[np.float64]] = []
     n_moved = 0
     for f, (idx, d_exp) in enumerate(zip(labels.index, plane_d, strict=True)):
@@ -579,6 +585,7 @@ def _analyse_markers(
         ground.floor_normal,
         ground.floor_offset_mm,
         lateral_from_planes=True,
+        circumducting_sides=circumducting,
     )
     report = analyse_trajectories(tr, params=params, walkway=walkway)
     n_lab = np.sum(np.isfinite(tr.xyz_mm[..., 0]), axis=0)

@@ -48,6 +48,11 @@ class MarkerTrajectories:
         True when the markers' coordinate across the walk was set from sagittal planes rather
         than measured (the product pipeline puts labelled markers on their planes,
         :func:`telegait.gait.pipeline.place_on_planes`); the events then ignore it.
+    circumducting_sides : tuple of str, optional
+        The sides (``"R"``, ``"L"``) whose foot markers were put on planes that swing out with
+        the foot (:func:`telegait.gait.foot_planes.swinging_foot_planes`): their HEEL-marker
+        strikes are off by the placement, so the other feet's give the marker-to-rocker-point
+        strike offset (:func:`telegait.gait.events.marker_strike_offset_s`).
 
     Examples
     --------
@@ -64,6 +69,7 @@ class MarkerTrajectories:
     floor_offset_mm: float
     filled: NDArray[np.bool_] = field(default=None)  # type: ignore[assignment]
     lateral_from_planes: bool = False
+    circumducting_sides: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         t_s = np.asarray(self.t_s, dtype=np.float64)
@@ -99,6 +105,10 @@ class MarkerTrajectories:
         object.__setattr__(self, "floor_normal", normal / norm)
         object.__setattr__(self, "floor_offset_mm", float(self.floor_offset_mm))
         object.__setattr__(self, "filled", filled)
+        sides = tuple(str(x) for x in self.circumducting_sides)
+        if not set(sides) <= {"R", "L"}:
+            raise TrajectoryError(f"circumducting_sides must be 'R' and/or 'L', got {sides}")
+        object.__setattr__(self, "circumducting_sides", sides)
 
     @property
     def n_frames(self) -> int:
@@ -134,6 +144,7 @@ class MarkerTrajectories:
             self.floor_offset_mm,
             filled,
             self.lateral_from_planes,
+            self.circumducting_sides,
         )
 
 

@@ -137,6 +137,7 @@ def trajectories_to_npz(tr: MarkerTrajectories) -> bytes:
         buf, t_s=tr.t_s, marker_names=np.array(tr.marker_names), xyz_mm=tr.xyz_mm,
         floor_normal=tr.floor_normal, floor_offset_mm=np.array(tr.floor_offset_mm),
         filled=tr.filled, lateral_from_planes=np.array(tr.lateral_from_planes),
+        circumducting_sides=np.array(tr.circumducting_sides, dtype="<U1"),
     )  # fmt: skip
     return buf.getvalue()
 
@@ -145,9 +146,13 @@ def trajectories_from_npz(data: bytes) -> MarkerTrajectories:
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
         # stored before the flag: the pipeline's own output, whose markers are on their planes
         on_planes = bool(z["lateral_from_planes"]) if "lateral_from_planes" in z else True
+        # stored before the sides were: none taken as circumducting (every foot gives the offset)
+        sides = (
+            tuple(str(s) for s in z["circumducting_sides"]) if "circumducting_sides" in z else ()
+        )
         return MarkerTrajectories(
             z["t_s"], tuple(str(n) for n in z["marker_names"]), z["xyz_mm"], z["floor_normal"],
-            float(z["floor_offset_mm"]), z["filled"], on_planes,
+            float(z["floor_offset_mm"]), z["filled"], on_planes, sides,
         )  # fmt: skip
 
 
