@@ -403,3 +403,39 @@ def test_the_marker_to_rocker_strike_offset_comes_from_the_feet_on_their_lines()
     assert marker_strike_offset_s(rocker, marker, []) == pytest.approx(0.06)
     short = {"R": [1.04, 2.04], "L": [None]}
     assert marker_strike_offset_s(short, {"R": [1.0, 2.0], "L": [1.5]}, ["R"]) is None
+
+
+def _landing_heel(t, hs):
+    """A heel rocker point coming to rest at ``hs`` (moving forward and down before it)."""
+    d = np.maximum(hs - t, 0.0)
+    x = 800.0 * d + 2000.0 * d**2
+    return np.stack([x, 0.0 * t, 0.4 * x], axis=1)
+
+
+def test_a_circumducting_foot_s_strikes_take_its_own_offset_and_its_far_ones_the_others():
+    # Foot L circumducts: its HEEL-marker strikes come 60 ms before its rocker point comes to
+    # rest where both are seen, 40 ms in its far view (seen by the marker alone), as the
+    # other foot's always do.
+    t = np.arange(0, 7.0, 0.01)
+    hs = {"R": np.array([1.0, 2.0, 3.0, 4.0]), "L": np.array([1.5, 2.5, 3.5, 4.5, 5.5])}
+    pts = {}
+    for s, times in hs.items():
+        p = np.full((t.size, 3), np.nan)
+        for h in times[:4]:  # L's fifth strike: no foot frame (the far view)
+            win = np.abs(t - h) < 0.3
+            p[win] = _landing_heel(t[win], h)
+        pts[s] = p
+    mk = {"R": hs["R"] - 0.04, "L": np.r_[hs["L"][:4] - 0.06, hs["L"][4] - 0.04]}
+    none = np.array([])
+    coarse = {s: FootEvents(hs[s] + 0.01, np.full(hs[s].size, np.nan), (), none) for s in hs}
+    marker = {s: FootEvents(mk[s], np.full(hs[s].size, np.nan), (), none) for s in hs}
+
+    def strikes(offset_sides):
+        ev = rocker_events(t, coarse, pts, pts, marker, offset_sides=offset_sides).events
+        return {s: ev[s].heel_strike_s - hs[s] for s in hs}
+
+    err = strikes(["R"])
+    assert np.abs(err["L"]).max() < 0.002 and np.abs(err["R"]).max() < 0.002
+    pooled = strikes(None)  # the median over both feet: 50 ms
+    assert abs(pooled["L"][4] - 0.01) < 0.002
+    assert np.all(np.abs(pooled["L"][:4] + 0.005) < 0.002)

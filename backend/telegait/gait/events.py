@@ -1125,7 +1125,10 @@ def rocker_events(
     ``params`` (default ``EventParams()``) gives the kink fits' windows and degrees, the largest
     shift a refinement may make and the forefoot speed that seeds a toe-off search.
     ``offset_sides`` are the feet whose strikes give the marker-to-rocker-point offset
-    (:func:`marker_strike_offset_s`; None: both).
+    (:func:`marker_strike_offset_s`; None: both); a foot not among them (a circumducting one)
+    averages a strike's two estimates with its own offset (on the hemiparetic bench walks its
+    near strikes had come 4-8 ms early with the others', and its swing error was 2.7 %, 1.5 %
+    with its own), and only a strike seen by its HEEL marker alone takes the others'.
     """
     params = params or EventParams()
     hs_pt: dict[str, list[float | None]] = {}
@@ -1158,9 +1161,13 @@ def rocker_events(
     hs_all: dict[str, NDArray[np.float64]] = {}
     for s, ev in coarse.items():
         hs = []
+        # A foot left out of the offset averages its two estimates of a strike with its own.
+        own = offset
+        if offset_sides is not None and s not in offset_sides:
+            own = marker_strike_offset_s(hs_pt, hs_mk, [s])
         for t, p, m in zip(ev.heel_strike_s, hs_pt[s], hs_mk[s], strict=True):
-            if p is not None and m is not None and offset is not None:
-                hs.append(0.5 * (p + m + offset))
+            if p is not None and m is not None and own is not None:
+                hs.append(0.5 * (p + m + own))
             elif p is not None:
                 hs.append(p)
             elif m is not None and offset is not None:
