@@ -804,8 +804,9 @@ class _FrameSolver:
         # The first assignment of least cost, summed as (unlabelled + near) + far. (All costs
         # are >= 0: this is the choice the sequential search with pruning made.)
         total = none_cost + least[0, sets[:, 0]] + least[1, sets[:, 1]]
-        # A near foot shows all three markers: one of them not named where a detection could
-        # be it costs (the near heel read behind its plane was named the far heel).
+        # A near foot shows all three markers: each left unnamed costs, which only tells apart
+        # choices where a detection could have been it (a near heel read behind its plane was
+        # named the far heel and the near foot left without one).
         total = total + p.near_foot_missing_cost * (3 - _near_counts(len(cands)))
         a = int(np.argmin(total))
         if total[a] < np.inf:
