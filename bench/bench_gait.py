@@ -87,6 +87,7 @@ WALKS = [
         (8, 1.3, 118, 1850, 8, 1),
     ]
 ]
+SPEED_REPEATS = 3
 SPEED_SESSION = SessionConfig(seed=11, n_passes=5, end_stand_s=1.0, scene=SCENE)
 
 
@@ -433,7 +434,8 @@ def peak_rss_mb() -> float:
 
 
 def speed_child(path: str, scene_json: str) -> None:
-    """In a fresh process on one core: analyse once (total, peak RSS), then once by stage.
+    """In a fresh process on one core: analyse ``SPEED_REPEATS`` times, each after decoding
+    alone (the baseline), keeping the fastest of each (total, peak RSS); then once by stage.
 
     Wall and CPU time (``time.process_time``) are both kept: on a shared machine the CPU
     time is the better estimate of the time on a quiet core.
@@ -446,12 +448,19 @@ def speed_child(path: str, scene_json: str) -> None:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     scene = SceneCalibration.load(Path(scene_json))
     rss_imports = peak_rss_mb()
-    base: dict[str, list[float]] = {}
-    with open_recording(path) as rec, _clock(base, "decode only"):  # the floor
-        n = sum(1 for _ in rec.iter_frames())
-    rss0 = peak_rss_mb()
-    with open_recording(path) as rec, _clock(base, "analyse"):
-        report = pl.analyse(rec, scene)
+    runs: dict[str, list[list[float]]] = {"decode only": [], "analyse": []}
+    rss0 = None
+    for _ in range(SPEED_REPEATS):
+        one: dict[str, list[float]] = {}
+        with open_recording(path) as rec, _clock(one, "decode only"):  # the floor
+            n = sum(1 for _ in rec.iter_frames())
+        rss0 = rss0 or peak_rss_mb()
+        with open_recording(path) as rec, _clock(one, "analyse"):
+            report = pl.analyse(rec, scene)
+        for k, v in runs.items():
+            v.append(one[k])
+    # the fastest run (CPU time) of each: the best estimate of a quiet core on a shared machine
+    base = {k: min(v, key=lambda x: x[1]) for k, v in runs.items()}
     rss = peak_rss_mb()
     stages: dict[str, list[float]] = {}
     _wrap(MarkerStream, "push", stages, "capture (cleaning, Algs. 1-3)")
@@ -688,10 +697,12 @@ def report(walks, results, scene, cal_truth, spd, load_before, load_after, comma
             f"## Speed: {spd['duration_s']:.1f} s session ({spd['frames']} frames), one core",
             "",
             "A child process pinned to one core, one thread (OMP/OPENBLAS/MKL=1, "
-            "cv2.setNumThreads(1)): `analyse(open_recording(path), scene)` once for the total "
-            "and the peak RSS (`VmHWM`), then once more with each stage timed (wall and "
-            "CPU time; on a loaded machine the CPU time is the better estimate of a quiet "
-            "core). Baseline in the same run: decoding the recording alone.",
+            f"cv2.setNumThreads(1)): `analyse(open_recording(path), scene)` {SPEED_REPEATS} "
+            "times, each after a baseline run decoding the recording alone, the fastest of "
+            "each (CPU time) reported (the machine is shared: single runs of the same code "
+            "varied 2.7-4.5 s on 2026-12-13), and the peak RSS (`VmHWM`); then once more "
+            "with each stage timed (wall and CPU time; on a loaded machine the CPU time is "
+            "the better estimate of a quiet core).",
             "",
             "| stage | wall s | CPU s |",
             "|---|---|---|",
