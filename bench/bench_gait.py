@@ -220,21 +220,26 @@ def calibrate(path: Path):
         return calibrate_scene(rec.iter_frames(), rec.header.camera_model(), PipelineParams())
 
 
+def true_stride(stride, truth):
+    """The truth's row (start s, ..., stride length, stance s, swing s) of the side's stride
+    starting within 100 ms of the report's ``stride``, or None."""
+    rows = np.asarray(truth.strides[stride.side])
+    i = int(np.argmin(np.abs(rows[:, 0] - stride.heel_strike_s)))
+    return rows[i] if abs(rows[i, 0] - stride.heel_strike_s) <= 0.1 else None
+
+
 def table_iv(report, truth) -> dict[str, list[float]]:
     """Per accepted stride, % error of step and stride length, stance and swing vs truth."""
     pe: dict[str, list[float]] = {k: [] for k in PAPER}
     for st in report.strides:
-        if not st.accepted:
-            continue
-        rows = np.asarray(truth.strides[st.side])
-        i = int(np.argmin(np.abs(rows[:, 0] - st.heel_strike_s)))
-        if abs(rows[i, 0] - st.heel_strike_s) > 0.1:
+        row = true_stride(st, truth) if st.accepted else None
+        if row is None:
             continue
         for k, col, key in ((("stride", 2, "stride_length_mm")), ("stance", 3, "stance_s"),
                             ("swing", 4, "swing_s")):  # fmt: skip
             v = st.values.get(key)
             if v is not None:
-                pe[k].append(100.0 * abs(v - rows[i, col]) / rows[i, col])
+                pe[k].append(100.0 * abs(v - row[col]) / row[col])
         step = [x for x in truth.steps if x[1] == st.side and abs(x[0] - st.heel_strike_s) < 0.1]
         if step and st.values.get("step_length_mm") is not None:
             pe["step"].append(100.0 * abs(st.values["step_length_mm"] - step[0][2]) / step[0][2])
@@ -249,13 +254,11 @@ def stride_errors(report, truth, scene, paretic_side: str | None) -> list[dict]:
     ground, _ = scene_ground(scene)
     out = []
     for st in report.strides:
-        if not st.accepted or st.values.get("stance_s") is None:
+        ok = st.accepted and st.values.get("stance_s") is not None
+        row = true_stride(st, truth) if ok else None
+        if row is None:
             continue
-        rows = np.asarray(truth.strides[st.side])
-        i = int(np.argmin(np.abs(rows[:, 0] - st.heel_strike_s)))
-        if abs(rows[i, 0] - st.heel_strike_s) > 0.1:
-            continue
-        hs, stance, swing = rows[i, 0], rows[i, 3], rows[i, 4]
+        hs, stance, swing = row[0], row[3], row[4]
         d = next((p[2] for p in truth.passes if p[0] <= hs <= p[1]), 0)
         if not d:
             continue

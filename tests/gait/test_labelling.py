@@ -325,21 +325,33 @@ def test_sagittal_planes_are_re_measured_when_the_static_trial_misjudged_the_mid
     assert np.all(median_err < 15.0), dict(zip(MARKER_NAMES, median_err, strict=True))
 
 
-def _near_heel_named_far(cap):
-    """(frames, share named far) of the near heel of a side-view walk whose near heel is read
-    220 mm deep (on the floor behind it), labelled with ``near_far_foot_cap``."""
-    walk, ids, near_heel, n_static, names = _side_view_walk(
-        near_heel_shift_mm=220.0, params=LabellingParams(near_far_foot_cap=cap)
-    )
-    named, far_named = 0, 0
+def _heel_labels(**side_view):
+    """Every heel detection of a :func:`_side_view_walk` (``side_view`` its arguments) in the
+    walking frames: (near?, the labels it got, its true name)."""
+    walk, ids, near_heel, n_static, names = _side_view_walk(**side_view)
+    heels = {names.index(n) for n in names if n[2:] == "HEEL"}
+    out = []
     for j, f in enumerate(range(n_static, len(ids))):
-        if near_heel[f] < 0 or walk.direction[j] == 0:
+        if walk.direction[j] == 0:
             continue
-        for m, k in enumerate(walk.index[j]):
-            if k >= 0 and ids[f][k] == near_heel[f]:
-                named += 1
-                far_named += MARKER_NAMES[m][0] != names[near_heel[f]][0]
-    return named, far_named / named
+        for k, t in enumerate(ids[f]):
+            if t in heels:
+                labels = [MARKER_NAMES[m] for m, kk in enumerate(walk.index[j]) if kk == k]
+                out.append((t == near_heel[f], labels, names[t]))
+    return out
+
+
+def _near_heel_named_far(cap):
+    """(detections labelled, share named far) of the near heel of a side-view walk whose near
+    heel is read 220 mm deep (on the floor behind it), labelled with ``near_far_foot_cap``."""
+    named = [
+        labels[0][0] != true[0]
+        for near, labels, true in _heel_labels(
+            near_heel_shift_mm=220.0, params=LabellingParams(near_far_foot_cap=cap)
+        )
+        if near and labels
+    ]
+    return len(named), float(np.mean(named))
 
 
 def test_near_heel_read_on_the_floor_behind_it_is_still_the_near_heel():
@@ -355,21 +367,14 @@ def test_near_heel_read_on_the_floor_behind_it_is_still_the_near_heel():
 
 def _far_heel_labelled(far_far_foot_cap):
     """Share of the far HEEL's walking detections labelled as it, its depth read 250 mm deep."""
-    walk, ids, near_heel, n_static, names = _side_view_walk(
-        far_heel_shift_mm=250.0, params=LabellingParams(far_far_foot_cap=far_far_foot_cap)
-    )
-    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
-    found = named = 0
-    for j, f in enumerate(range(n_static, len(ids))):
-        if walk.direction[j] == 0:
-            continue
-        for k, t in enumerate(ids[f]):
-            if t in heels and t != near_heel[f]:
-                found += 1
-                named += [MARKER_NAMES[m] for m, kk in enumerate(walk.index[j]) if kk == k] == [
-                    names[t]
-                ]
-    return found, named / found
+    right = [
+        labels == [true]
+        for near, labels, true in _heel_labels(
+            far_heel_shift_mm=250.0, params=LabellingParams(far_far_foot_cap=far_far_foot_cap)
+        )
+        if not near
+    ]
+    return len(right), float(np.mean(right))
 
 
 def test_far_heel_read_on_the_floor_behind_it_is_still_the_far_heel():
@@ -425,25 +430,14 @@ def test_legs_are_labelled_in_frames_without_a_shoulder_or_hip_detection():
 
 def _heels_named(near_foot_missing_cost):
     """Near heels named otherwise and far heels named right, both heels read 150 mm deep."""
-    walk, ids, near_heel, n_static, names = _side_view_walk(
+    heels = _heel_labels(
         far_heel_shift_mm=150.0,
         near_heel_shift_mm=150.0,
         params=LabellingParams(near_foot_missing_cost=near_foot_missing_cost),
     )
-    heels = [names.index(n) for n in names if n[2:] == "HEEL"]
-    near_wrong = far_right = n_near = n_far = 0
-    for j, f in enumerate(range(n_static, len(ids))):
-        if walk.direction[j] == 0:
-            continue
-        for k, t in enumerate(ids[f]):
-            labels = [MARKER_NAMES[m] for m, kk in enumerate(walk.index[j]) if kk == k]
-            if t == near_heel[f]:
-                n_near += 1
-                near_wrong += bool(labels) and labels != [names[t]]
-            elif t in heels:
-                n_far += 1
-                far_right += labels == [names[t]]
-    return near_wrong / n_near, far_right / n_far
+    near_wrong = [bool(labels) and labels != [true] for near, labels, true in heels if near]
+    far_right = [labels == [true] for near, labels, true in heels if not near]
+    return float(np.mean(near_wrong)), float(np.mean(far_right))
 
 
 def test_a_near_heel_read_deep_beside_its_ankle_and_toe_is_not_named_the_far_heel():
