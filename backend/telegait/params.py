@@ -1464,6 +1464,55 @@ class LabellingParams(_Frozen):
         "near shoulder: the closing (opening) step",
         source="not in the paper: hand-set on simulated walks (docs/labelling.md)",
     )
+    blob_size_window_frames: int = _param(
+        5,
+        symbol="-",
+        unit="frames",
+        algorithm="5",
+        ge=1,
+        meaning="A labelled blob's pixel count is compared with the median of its label's blobs "
+        "in up to this many labelled frames before and as many after (telegait.gait.blob_size)",
+        source="not in the paper: merged heel-ankle blobs last 2-5 frames (16 rendered bench "
+        "walks, docs/labelling.md)",
+    )
+    merged_area_ratio: float = _param(
+        1.8,
+        symbol="-",
+        unit="-",
+        algorithm="5",
+        gt=1,
+        meaning="A labelled blob with at least this times its label's usual pixel count "
+        "(blob_size_window_frames) and merged_min_extra_px more is two markers merged: its label "
+        "is dropped",
+        source="not in the paper: two merged markers have about twice one's pixels; 16 rendered "
+        "bench walks: merged blobs 1.83-2.65, correctly labelled single markers above 1.8: 8 of "
+        "103532 (docs/labelling.md)",
+    )
+    merged_min_extra_px: float = _param(
+        8.0,
+        symbol="-",
+        unit="px",
+        algorithm="5",
+        ge=0,
+        meaning="A merged blob (merged_area_ratio) has at least this many pixels more than its "
+        "label's usual count",
+        source="not in the paper: far shoulders' blobs of 2-4 px double from one frame to the "
+        "next",
+    )
+    fragment_area_ratio: float = _param(
+        0.3,
+        symbol="-",
+        unit="-",
+        algorithm="5",
+        ge=0,
+        lt=1,
+        meaning="A labelled blob with at most this times its label's usual pixel count "
+        "(blob_size_window_frames) is the fragment of a marker all but hidden: its label is "
+        "dropped",
+        source="not in the paper: 16 rendered bench walks: of the labels at or below 0.3, 406 "
+        "on markers less than half in view, 33 on no marker within 3 px (far heels' rims), 2 on "
+        "markers in view (docs/labelling.md)",
+    )
 
 
 class PipelineParams(_Frozen):

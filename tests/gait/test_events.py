@@ -134,6 +134,17 @@ def test_kink_of_a_point_coming_to_rest_or_starting_to_move(side):
     assert np.max(np.abs(errors)) < 0.005
 
 
+@pytest.mark.parametrize("side", ["start", "stop"])
+def test_kink_without_four_samples_on_either_side_is_none(side):
+    # A heel seen only in a few frames around the guess (its labels dropped on both sides):
+    # no breakpoint has 4 samples on each side, so there is no kink, not an exception.
+    t = np.arange(0, 0.6, 0.01)
+    xyz = np.stack([1000 * t, 0 * t, 0 * t], axis=1)
+    xyz[np.abs(t - 0.3) > 0.025] = np.nan
+    assert kink_time_s(t, xyz, 0.3, side) is None
+    assert kink_time_s(t, np.full_like(xyz, np.nan), 0.3, side) is None
+
+
 def _breakpoint_rows(rng, n_rows, n_samples):
     """Rows of ``max(t0 - t, 0)`` for breakpoints t0 across 100 Hz samples t, shape (G, N)."""
     t = np.arange(n_samples) * 0.01

@@ -946,6 +946,8 @@ def kink_time_s(
         s = np.maximum(sign * (t0[:, None] - tt[None, :]), 0.0)
         n_swing = np.count_nonzero(s > 0, axis=1)
         fit = (n_swing >= 4) & (tt.size - n_swing >= 4)
+        if not fit.any():
+            return None
         rss = polynomial_residual_ss(s[fit], pp, degree)
         if not np.any(np.isfinite(rss)):
             return None

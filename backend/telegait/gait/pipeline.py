@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from telegait.gait.analyse import analyse_trajectories
 from telegait.gait.foot_planes import swinging_foot_planes
 from telegait.gait.labelling_offline import WalkLabels, label_walk
+from telegait.gait.blob_size import size_outliers
 from telegait.gait.model import (
     MARKER_NAMES,
     Ground,
@@ -544,6 +545,8 @@ def _analyse_markers(
         lp,
         first_direction=1 if np.cos(start.facing) > 0 else -1,
     )
+    merged, fragment = size_outliers(labels.index, [w[0].n_pixels for w in walk], lp)
+    labels = replace(labels, index=np.where(merged | fragment, -1, labels.index))
     plane_d = labels.plane_depth_mm(ground)
     n_lab_m = len(MARKER_NAMES)
     relocated = np.full((len(walk), n_lab_m, 3), np.nan)
@@ -590,6 +593,8 @@ def _analyse_markers(
     report = analyse_trajectories(tr, params=params, walkway=walkway)
     n_lab = np.sum(np.isfinite(tr.xyz_mm[..., 0]), axis=0)
     notes = [
+        f"{int(merged.sum())} labels dropped as merged blobs (two markers in one blob), "
+        f"{int(fragment.sum())} as fragments of markers all but hidden",
         f"{n_moved} of {int(n_lab.sum())} labelled marker positions put on their sagittal plane "
         "(located depth off the plane)"
     ]
