@@ -1496,8 +1496,7 @@ class LabellingParams(_Frozen):
         ge=0,
         meaning="A merged blob (merged_area_ratio) has at least this many pixels more than its "
         "label's usual count",
-        source="not in the paper: far shoulders' blobs of 2-4 px double from one frame to the "
-        "next",
+        source="not in the paper: far shoulders' blobs of 2-4 px double from one frame to the next",
     )
     fragment_area_ratio: float = _param(
         0.3,

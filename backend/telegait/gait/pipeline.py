@@ -20,9 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from telegait.gait.analyse import analyse_trajectories
+from telegait.gait.blob_size import size_outliers
 from telegait.gait.foot_planes import swinging_foot_planes
 from telegait.gait.labelling_offline import WalkLabels, label_walk
-from telegait.gait.blob_size import size_outliers
 from telegait.gait.model import (
     MARKER_NAMES,
     Ground,
@@ -596,6 +596,6 @@ def _analyse_markers(
         f"{int(merged.sum())} labels dropped as merged blobs (two markers in one blob), "
         f"{int(fragment.sum())} as fragments of markers all but hidden",
         f"{n_moved} of {int(n_lab.sum())} labelled marker positions put on their sagittal plane "
-        "(located depth off the plane)"
+        "(located depth off the plane)",
     ]
     return SessionAnalysis(report, session_model, tr, n_lab, notes, labels, [w[0] for w in walk])
