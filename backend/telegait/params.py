@@ -170,6 +170,20 @@ class ThresholdParams(_Frozen):
         "ones) gave 99.66 % but motion_blur 2 false blobs 0.167 -> 0.258 per frame (steady: "
         "0.175) (bench/results/mocap.md: previous defaults)",
     )
+    split_single_neighbour_px: float = _param(
+        20.0,
+        symbol="-",
+        unit="px",
+        algorithm="2",
+        gt=0,
+        meaning="In the streaming API, a blob with only one (slow) marker track predicted into "
+        "it is split only if another track lies within this distance of one of its pixels: "
+        "the markers that merge are a foot's, whose third marker is near",
+        source="not in the paper: 16 rendered bench walks (bench_gait.py), single-track "
+        "splits: 110 correct ones (heel-ankle, toe-ankle) with another track 1.5-14.2 px away, "
+        "13 false ones (a knee marker cut in two) with the nearest other track 42-57 px away "
+        "(docs/mocap.md)",
+    )
     max_blobs: int = _param(
         64,
         symbol="-",

@@ -164,6 +164,27 @@ def test_a_blurred_marker_with_one_fast_track_predicted_into_it_is_not_split():
     assert len(detect_blobs(candidates, 1000.0, split=tracked_rule(predicted, 2.0))) == 5
 
 
+def test_one_slow_track_splits_a_blob_only_with_another_track_near():
+    # A merged pair of a foot whose first marker alone was tracked: the foot's third marker
+    # (tracked) lies 9 px away. The same blob with no other track within 20 px is a lone
+    # elongated marker (a knee accelerating into swing, its track still slow): kept whole.
+    third = (409.0, 206.5, 1.5)
+    foot = find_candidates(ir_frame([*SINGLES[:2], *PAIR, third]), 1000.0)
+    lone = find_candidates(ir_frame(SINGLES + PAIR), 1000.0)
+
+    def rule(tracks_at, neighbour_px):
+        tracks_at = np.asarray(tracks_at, float)
+        speed = np.full(len(tracks_at), 1.0)
+        return SplitRule(5, 1.4, 2.0, SplitTracks(tracks_at, speed, 1.5, 5.0, np.inf, neighbour_px))
+
+    at_foot = [[u, v] for u, v, _ in [*SINGLES[:2], PAIR[0], third]]
+    at_lone = [[u, v] for u, v, _ in [*SINGLES, PAIR[0]]]
+    assert len(detect_blobs(foot, 1000.0, split=rule(at_foot, 20.0))) == 5
+    assert len(detect_blobs(lone, 1000.0, split=rule(at_lone, 20.0))) == 4
+    # Without the neighbour test (the default), one slow track is enough.
+    assert len(detect_blobs(lone, 1000.0, split=rule(at_lone, np.inf))) == 5
+
+
 def test_a_merged_pair_with_two_tracks_predicted_into_it_is_split():
     candidates = find_candidates(ir_frame(SINGLES + PAIR), 1000.0)
     # The predictions are a frame's motion off the markers, still within the gate of a pixel.

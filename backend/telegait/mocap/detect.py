@@ -322,10 +322,12 @@ class SplitTracks:
     """Where the marker tracks expect a marker in this frame (:mod:`telegait.mocap.tracks`).
 
     A blob is split only if at least two predictions lie within ``gate_px`` of one of its
-    pixels, or exactly one does and that track moves slower than ``blur_min_speed_px``: a
-    single marker elongated by motion blur carries one fast track. If two of the tracks
-    near it are steady (measured in the last two frames, speed above 0, and slower than
-    ``blur_min_speed_px``), its area ratio needs only ``pair_min_area_ratio``.
+    pixels, or exactly one does, that track moves slower than ``blur_min_speed_px`` (a
+    single marker elongated by motion blur carries one fast track) and another track lies
+    within ``single_neighbour_px`` (a lone marker, the knee, has no marker near enough to
+    merge with). If two of the tracks near it are steady (measured in the last two frames,
+    speed above 0, and slower than ``blur_min_speed_px``), its area ratio needs only
+    ``pair_min_area_ratio``.
 
     Attributes
     ----------
@@ -348,6 +350,9 @@ class SplitTracks:
     larger than the frame's median blob, so a pair of them may fall short of the ratio.
     Speed 0 marks a track started or unseen in the last frame (:func:`update_tracks
     <telegait.mocap.tracks.update_tracks>` gives those no velocity): not steady."""
+    single_neighbour_px: float = np.inf
+    """A blob only one (slow) track lies near is split only if another track lies within
+    this distance of one of its pixels."""
 
 
 def split_merged(
@@ -419,7 +424,13 @@ def split_merged(
         big = area_ratio[chosen] >= rule.min_area_ratio
         steady = near & (tracks.speed_px > 0) & (tracks.speed_px < tracks.blur_min_speed_px)
         pair = (n_near >= 2) & (big | (steady.sum(axis=1) >= 2))
-        chosen = chosen[pair | (big & (n_near == 1) & slow.any(axis=1))]
+        single = big & (n_near == 1) & slow.any(axis=1)
+        if single.any() and np.isfinite(tracks.single_neighbour_px):
+            around = _predictions_near(
+                lab, u, v, chosen, tracks.predicted_uv_px, tracks.single_neighbour_px
+            )
+            single &= around.sum(axis=1) >= 2
+        chosen = chosen[pair | single]
     chosen = chosen[np.argsort(-separation[chosen], kind="stable")]
     chosen = chosen[: rule.expected_blobs - n_blobs]
     if len(chosen) == 0:

@@ -240,6 +240,7 @@ def process_frame(
                 tp.split_track_gate_px,
                 tp.split_blur_min_speed_px,
                 tp.split_pair_min_area_ratio,
+                tp.split_single_neighbour_px,
             ),
         )
         if tp.split_merged_blobs
