@@ -1485,7 +1485,7 @@ class LabellingParams(_Frozen):
         algorithm="5",
         ge=1,
         meaning="A labelled blob's pixel count is compared with the median of its label's blobs "
-        "in up to this many labelled frames before and as many after (telegait.gait.blob_size)",
+        "in the frames up to this many before and after (telegait.gait.blob_size)",
         source="not in the paper: merged heel-ankle blobs last 2-5 frames (16 rendered bench "
         "walks, docs/labelling.md)",
     )

@@ -60,6 +60,16 @@ def test_unlabelled_frames_and_other_detections_are_ignored():
     assert not merged[index < 0].any() and not fragment.any()
 
 
+def test_a_marker_is_not_compared_across_a_turn():
+    # A heel far from the camera in one pass (10 px), unlabelled through the turn, near in the
+    # next (19 px: 1.9 times and 9 px more); and a label seen once, alone in its window.
+    sizes = [10] * 8 + [None] * 40 + [19] * 8 + [None] * 10 + [25] + [None] * 10
+    index = np.array([[1 if n else -1] for n in sizes])
+    n_px = [np.array([30, n or 0]) for n in sizes]
+    merged, fragment = size_outliers(index, n_px, P)
+    assert not merged.any() and not fragment.any()
+
+
 def test_the_window_and_ratios_are_the_parameters():
     sizes = [17, 19, 18, 30, 18, 17]
     assert not size_outliers(*_one_label(sizes), P)[0].any()

@@ -27,8 +27,9 @@ def size_outliers(
     """Labels whose blob is too large (merged) or too small (a fragment) for their marker.
 
     Each labelled blob's pixel count is compared with the median of the same label's blobs in
-    up to ``params.blob_size_window_frames`` labelled frames before and as many after (not
-    the frame itself).
+    the frames up to ``params.blob_size_window_frames`` before and after (not the frame
+    itself; a label seen in none of them is kept). Frames across a turn are far apart: a
+    marker near the camera in one pass and far in the next is not compared across them.
 
     Parameters
     ----------
@@ -57,21 +58,21 @@ def size_outliers(
     if len(n_pixels) != len(index):
         raise ValueError(f"n_pixels has {len(n_pixels)} frames but index has {len(index)}")
     w = params.blob_size_window_frames
-    offsets = np.r_[np.arange(-w, 0), np.arange(1, w + 1)]
-    merged = np.zeros(index.shape, dtype=bool)
-    fragment = np.zeros(index.shape, dtype=bool)
-    for m in range(index.shape[1]):
-        frames = np.flatnonzero(index[:, m] >= 0)
-        if len(frames) < 2:
-            continue
-        size = np.array([n_pixels[f][index[f, m]] for f in frames], dtype=np.float64)
-        # The w labelled frames before and after each, (n, 2w), NaN past the ends.
-        at = np.arange(len(frames))[:, None] + offsets[None, :]
-        inside = (at >= 0) & (at < len(frames))
-        around = np.where(inside, size[np.clip(at, 0, len(frames) - 1)], np.nan)
-        usual = np.nanmedian(around, axis=1)
-        merged[frames, m] = (size >= params.merged_area_ratio * usual) & (
-            size - usual >= params.merged_min_extra_px
+    n_f, n_m = index.shape
+    size = np.full((n_f + 2 * w, n_m), np.nan)  # padded by w frames at both ends
+    for f, (idx, n_px) in enumerate(zip(index, n_pixels, strict=True)):
+        ok = idx >= 0
+        size[w + f, ok] = np.asarray(n_px)[idx[ok]]
+    # The label's blobs in the w frames before and after each frame, (F, M, 2w).
+    around = np.lib.stride_tricks.sliding_window_view(size, 2 * w + 1, axis=0)
+    around = np.delete(around, w, axis=2)
+    seen = np.any(np.isfinite(around), axis=2)
+    usual = np.full((n_f, n_m), np.nan)
+    usual[seen] = np.nanmedian(around[seen], axis=1)
+    own = size[w : w + n_f]
+    with np.errstate(invalid="ignore"):
+        merged = (own >= params.merged_area_ratio * usual) & (
+            own - usual >= params.merged_min_extra_px
         )
-        fragment[frames, m] = size <= params.fragment_area_ratio * usual
+        fragment = own <= params.fragment_area_ratio * usual
     return merged, fragment
