@@ -10,7 +10,7 @@ Where the paper is ambiguous the choice is stated in the field's ``source``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -866,6 +866,33 @@ class EventParams(_Frozen):
         meaning="Toe off re-timed on the measured samples: polynomial degree of the swing side "
         "(the toe's lift is s(1-s)(3-2s)-like)",
         source="not in the paper: docs/gait.md (issue #4 pass 5)",
+    )
+    sample_kink_stance: Literal["still", "rolling", "either"] = _param(
+        "either",
+        symbol="-",
+        unit="-",
+        algorithm="6 (refinement)",
+        meaning="Toe off re-timed on the measured samples: the kink's stance side stands still, "
+        "rolls (a fitted constant velocity: the forefoot rolls over the metatarsal heads before "
+        "it lifts), or either: rolling where its BIC is lower and it lies within "
+        "sample_kink_rolling_max_shift_s of the still fit",
+        source="not in the paper: 16 rendered bench walks (bench_gait.py, 2026-12-25): Table IV "
+        "stance / swing 0.87 / 1.27 % still, 0.83 / 1.21 % rolling, 0.82 / 1.20 % either; "
+        "paretic near toe offs +6.3 -> +3.6 ms; a lifting toe standing still before, 2 mm noise, "
+        "30 lift-offs: median / max |error| 8.5 / 33 ms still, 10 / 50 rolling, 8.5 / 33 either "
+        "(docs/gait.md)",
+    )
+    sample_kink_rolling_max_shift_s: float = _param(
+        0.010,
+        symbol="-",
+        unit="s",
+        algorithm="6 (refinement)",
+        gt=0,
+        meaning="Toe off on the measured samples, sample_kink_stance 'either': the rolling fit is "
+        "kept only within this of the still one",
+        source="not in the paper: a lifting toe standing still before, 2 mm noise: BIC alone "
+        "took one rolling fit 50 ms early (of 30); 10 and 15 ms gave the same bench results "
+        "(docs/gait.md)",
     )
 
 

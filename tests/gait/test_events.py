@@ -223,6 +223,49 @@ def test_toe_off_on_the_measured_samples_is_exact_where_the_resampled_curve_is_e
     assert np.median(np.abs(raw)) < np.median(np.abs(resampled))
 
 
+def _rolling_toe(t_s, t_to_s, roll_mm_s):
+    """:func:`_lifting_toe` whose point rolls forward at ``roll_mm_s`` before and after the
+    lift-off (a rocker of finite radius: its centre moves as the foot rotates over it)."""
+    return _lifting_toe(t_s, t_to_s) + np.outer(t_s - t_to_s, [roll_mm_s, 0.0, 0.0])
+
+
+def _kink_errors_ms(points, noise_mm, stance, seed=2):
+    """Toe-off kink errors (ms) on 30 fps samples over 30 lift-offs at sub-frame offsets."""
+    rng = np.random.default_rng(seed)
+    errors = []
+    for k in range(30):
+        t_to = 1.0 + k * 0.0071
+        t = np.arange(0, 2.0, 1 / 30) + rng.uniform(-0.003, 0.003, 60)
+        p = points(t, t_to) + rng.normal(0, noise_mm, (60, 3))
+        t0 = kink_time_s(t, p, t_to + 0.03, "stop", swing_s=0.22, stance_s=0.3, degree=3,
+                         stance=stance, rolling_max_shift_s=0.010)  # fmt: skip
+        errors.append(1000.0 * (t0 - t_to))
+    return np.array(errors)
+
+
+def test_a_rolling_stance_side_finds_the_lift_off_of_a_rolling_forefoot():
+    def roll(t, t_to):
+        return _rolling_toe(t, t_to, 20.0)
+
+    # Noise-free: the rolling model is exact, the still one is pulled early.
+    assert np.max(np.abs(_kink_errors_ms(roll, 0.0, "rolling"))) <= 1.0
+    assert np.mean(_kink_errors_ms(roll, 0.0, "still")) < -5.0
+    # With 0.5 mm noise: unbiased rolling, still 13 ms early; "either" between them (it keeps
+    # a rolling fit only within 10 ms of the still one).
+    rolling, still = _kink_errors_ms(roll, 0.5, "rolling"), _kink_errors_ms(roll, 0.5, "still")
+    either = _kink_errors_ms(roll, 0.5, "either")
+    assert abs(np.mean(rolling)) < 2.0 and np.mean(still) < -10.0
+    assert np.mean(still) < np.mean(either) < 0.0
+
+
+def test_kink_stance_is_validated():
+    # (A still forefoot in 2 mm noise under the default "either":
+    # test_toe_off_on_the_measured_samples_is_exact_where_the_resampled_curve_is_early; without
+    # sample_kink_rolling_max_shift_s one of its rolling fits came out 50 ms early.)
+    with pytest.raises(ValueError, match="stance must be"):
+        kink_time_s(np.arange(10.0), np.zeros((10, 3)), 5.0, "stop", stance="sliding")
+
+
 def test_far_foot_toe_off_follows_the_other_foots_strike_by_the_seen_double_support():
     # Foot R is seen at four toe offs, each 0.12 s after an L strike; at a fifth stance only its
     # heel rise is seen (no forefoot point): the toe off is that L strike + 0.12 s, not heel rise

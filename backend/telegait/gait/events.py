@@ -40,6 +40,7 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -898,6 +899,22 @@ def detect_events(
 _KINK_SEARCH_S = (0.06, 0.03, 0.015)
 
 
+class KinkFit(NamedTuple):
+    """A breakpoint fit of :func:`kink_fit`: the time, the residual sum of squares (mm^2), the
+    number of fitted values (samples x coordinates) and of coefficients."""
+
+    t_s: float
+    rss_mm2: float
+    n_values: int
+    n_coefficients: int
+
+    @property
+    def bic(self) -> float:
+        """Bayesian information criterion of the fit (Gaussian residuals)."""
+        n = self.n_values
+        return n * np.log(max(self.rss_mm2, 1e-12) / n) + self.n_coefficients * np.log(n)
+
+
 def kink_time_s(
     t_s: NDArray[np.float64],
     xyz_mm: NDArray[np.float64],
@@ -907,6 +924,8 @@ def kink_time_s(
     swing_s: float = _DEFAULT.kink_swing_s,
     stance_s: float = _DEFAULT.kink_stance_s,
     degree: int = _DEFAULT.kink_degree,
+    stance: str = "still",
+    rolling_max_shift_s: float = np.inf,
 ) -> float | None:
     """Sub-frame time a point comes to rest (``side="start"``) or starts moving (``"stop"``).
 
@@ -918,6 +937,11 @@ def kink_time_s(
     decreasing search width). Position is continuous at ``t0`` and the velocity jumps, so the
     breakpoint is sharp where the point moves fast next to its contact (a heel or forefoot
     rocker point, whose forward speed is 1-3 m/s 50 ms before a strike or after a lift-off).
+    ``stance="rolling"``: the stance side moves at a constant velocity instead of standing
+    still (``c + w r``, ``r`` = time to ``t0``: the forefoot rolls over the metatarsal heads
+    before it lifts); ``"either"``: both are fitted and the rolling one is kept where its BIC
+    is lower and its time within ``rolling_max_shift_s`` of the still one's (a slope can take
+    up the first swing samples and move the breakpoint by a frame or more in noise).
 
     Returns None when fewer than 4 samples lie on either side.
 
@@ -929,6 +953,30 @@ def kink_time_s(
     >>> round(kink_time_s(t, xyz, 0.25, "start"), 3)
     0.203
     """
+    if stance not in ("still", "rolling", "either"):
+        raise ValueError(f"stance must be 'still', 'rolling' or 'either', got {stance!r}")
+    args = (t_s, xyz_mm, t_guess_s, side, swing_s, stance_s, degree)
+    still = kink_fit(*args, rolling=False) if stance != "rolling" else None
+    rolling = kink_fit(*args, rolling=True) if stance != "still" else None
+    if stance == "either" and still is not None and rolling is not None:
+        near = abs(rolling.t_s - still.t_s) <= rolling_max_shift_s
+        return rolling.t_s if near and rolling.bic < still.bic else still.t_s
+    fit = still or rolling
+    return fit.t_s if fit is not None else None
+
+
+def kink_fit(
+    t_s: NDArray[np.float64],
+    xyz_mm: NDArray[np.float64],
+    t_guess_s: float,
+    side: str,
+    swing_s: float,
+    stance_s: float,
+    degree: int,
+    *,
+    rolling: bool = False,
+) -> KinkFit | None:
+    """The breakpoint fit of :func:`kink_time_s`, with a still or a rolling stance side."""
     if side not in ("start", "stop"):
         raise ValueError(f"side must be 'start' or 'stop', got {side!r}")
     t_s = np.asarray(t_s, dtype=np.float64)
@@ -936,6 +984,7 @@ def kink_time_s(
     ok = np.all(np.isfinite(p), axis=1)
     sign = 1.0 if side == "start" else -1.0
     tc = float(t_guess_s)
+    best = None
     for search in _KINK_SEARCH_S:
         if side == "start":
             sel = ok & (t_s >= tc - swing_s - search) & (t_s <= tc + stance_s)
@@ -948,23 +997,30 @@ def kink_time_s(
         fit = (n_swing >= 4) & (tt.size - n_swing >= 4)
         if not fit.any():
             return None
-        rss = polynomial_residual_ss(s[fit], pp, degree)
+        still_side = np.maximum(-sign * (t0[fit, None] - tt[None, :]), 0.0) if rolling else None
+        rss = polynomial_residual_ss(s[fit], pp, degree, still_side)
         if not np.any(np.isfinite(rss)):
             return None
-        tc = float(t0[fit][np.nanargmin(rss)])
-    return tc
+        j = int(np.nanargmin(rss))
+        tc = float(t0[fit][j])
+        best = KinkFit(tc, float(rss[j]), pp.size, (degree + 1 + rolling) * pp.shape[1])
+    return best
 
 
 def polynomial_residual_ss(
-    s: NDArray[np.float64], y: NDArray[np.float64], degree: int
+    s: NDArray[np.float64],
+    y: NDArray[np.float64],
+    degree: int,
+    stance: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Residual sum of squares of least-squares polynomial fits, one per row of ``s``.
 
     The fits of :func:`kink_time_s` for many breakpoints at once: per row g, the design
-    ``[1, s_g, ..., s_g**degree]`` and one set of coefficients per column of ``y``, solved by
-    SVD with numpy's ``lstsq`` rank rule (singular values below ``eps * max(N, degree + 1)``
-    times the largest are zero). Equals ``np.sum(np.linalg.lstsq(design, y)[1])`` per row to
-    round-off; NaN where the design is rank-deficient.
+    ``[1, s_g, ..., s_g**degree]`` (and ``stance_g``, if given) and one set of coefficients per
+    column of ``y``, solved by SVD with numpy's ``lstsq`` rank rule (singular values below
+    ``eps * max(N, columns)`` times the largest are zero). Equals
+    ``np.sum(np.linalg.lstsq(design, y)[1])`` per row to round-off; NaN where the design is
+    rank-deficient.
 
     Parameters
     ----------
@@ -973,6 +1029,9 @@ def polynomial_residual_ss(
     y : ndarray of shape (N, D)
         Positions, mm.
     degree : int
+    stance : ndarray of shape (G, N), optional
+        Per breakpoint, the time to it on the other (stance) side of each sample (0 on the
+        moving side), s: a linear term there.
 
     Returns
     -------
@@ -987,9 +1046,12 @@ def polynomial_residual_ss(
     True
     """
     design = s[..., None] ** np.arange(degree + 1)
+    if stance is not None:
+        design = np.concatenate([design, stance[..., None]], axis=2)
+    n_cols = design.shape[2]
     u, sv, _ = np.linalg.svd(design, full_matrices=False)
-    tol = np.finfo(np.float64).eps * max(s.shape[1], degree + 1)
-    full = (sv.shape[1] > degree) & (sv[:, -1] > tol * sv[:, 0])
+    tol = np.finfo(np.float64).eps * max(s.shape[1], n_cols)
+    full = (sv.shape[1] >= n_cols) & (sv[:, -1] > tol * sv[:, 0])
     residual = y[None] - u @ (np.swapaxes(u, 1, 2) @ y[None])
     return np.where(full, np.sum(residual**2, axis=(1, 2)), np.nan)
 
@@ -1060,6 +1122,8 @@ def _refined_toe_off(
             swing_s=swing_s,
             stance_s=params.sample_kink_stance_s,
             degree=params.sample_kink_degree,
+            stance=params.sample_kink_stance,
+            rolling_max_shift_s=params.sample_kink_rolling_max_shift_s,
         )  # fmt: skip
         if k is not None and abs(k - t) <= params.kink_max_shift_s:
             return k
