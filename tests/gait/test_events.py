@@ -181,6 +181,18 @@ def test_batched_polynomial_residual_equals_lstsq_row_by_row(degree):
     flat[0, :2] = 0.02
     assert np.linalg.lstsq(flat[0][:, None] ** np.arange(degree + 1), y)[2] < degree + 1
     assert np.isnan(polynomial_residual_ss(flat, y, degree)[0])
+    # With a linear stance-side term (the rolling stance of kink_time_s): the time to each
+    # breakpoint on the other side, t0 - t where the row is 0.
+    t = np.arange(25) * 0.01
+    t0 = s[:, 0]  # the rows are max(t0 - t, 0): t = 0 gives t0
+    stance = np.maximum(t[None, :] - t0[:, None], 0.0)
+    got = polynomial_residual_ss(s, y, degree, stance)
+    ref = [
+        np.sum(np.linalg.lstsq(np.column_stack([row[:, None] ** np.arange(degree + 1), r]), y,
+                               rcond=None)[1])
+        for row, r in zip(s, stance, strict=True)
+    ]  # fmt: skip
+    np.testing.assert_allclose(got, ref, rtol=1e-9)
 
 
 def _lifting_toe(t_s, t_to_s, swing_s=0.45, lift_mm=20.0):

@@ -997,8 +997,8 @@ def kink_fit(
         fit = (n_swing >= 4) & (tt.size - n_swing >= 4)
         if not fit.any():
             return None
-        still_side = np.maximum(-sign * (t0[fit, None] - tt[None, :]), 0.0) if rolling else None
-        rss = polynomial_residual_ss(s[fit], pp, degree, still_side)
+        stance_side = np.maximum(-sign * (t0[fit, None] - tt[None, :]), 0.0) if rolling else None
+        rss = polynomial_residual_ss(s[fit], pp, degree, stance_side)
         if not np.any(np.isfinite(rss)):
             return None
         j = int(np.nanargmin(rss))
