@@ -282,10 +282,20 @@ def test_far_foot_toe_off_follows_the_other_foots_strike_by_the_seen_double_supp
     # Foot R is seen at four toe offs, each 0.12 s after an L strike; at a fifth stance only its
     # heel rise is seen (no forefoot point): the toe off is that L strike + 0.12 s, not heel rise
     # + the (noisier, here deliberately varying) heel-rise interval.
+    to_true, got = _far_toe_off_case([0.2, 0.3, 0.25, 0.35, 0.3], [0.12] * 5)
+    assert got.opposite_hs_to_toe_off_s == pytest.approx(0.12, abs=0.008)
+    assert got.n_inferred_toe_off["R"] == 1
+    assert np.abs(got.events["R"].toe_off_s - to_true).max() < 0.01
+
+
+def _far_toe_off_case(rise_to_toe_off_s, double_support_s):
+    """Foot R seen at four toe offs, with the given heel-rise-to-toe-off and L-strike-to-toe-off
+    intervals (5 each: the fifth stance's); at the fifth only its heel rise is seen. Returns
+    the true toe offs and what rocker_events gives."""
     t = np.arange(0, 8.0, 0.01)
     to_true = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
-    rises = to_true - np.array([0.2, 0.3, 0.25, 0.35, 0.3])
-    hs_l = to_true - 0.12
+    rises = to_true - np.asarray(rise_to_toe_off_s)
+    hs_l = to_true - np.asarray(double_support_s)
     pt = np.full((t.size, 3), np.nan)
     for t0 in to_true[:4]:
         near = np.abs(t - t0) < 0.3
@@ -300,10 +310,26 @@ def test_far_foot_toe_off_follows_the_other_foots_strike_by_the_seen_double_supp
         "L": FootEvents(hs_l, np.full(5, np.nan), (), none),
     }
     still = np.zeros((t.size, 3))
-    got = rocker_events(t, coarse, {"R": pt, "L": still}, {"R": pt, "L": still}, marker)
-    assert got.opposite_hs_to_toe_off_s == pytest.approx(0.12, abs=0.008)
+    return to_true, rocker_events(t, coarse, {"R": pt, "L": still}, {"R": pt, "L": still}, marker)
+
+
+def test_far_foot_toe_off_weighs_the_two_rules_by_their_spread():
+    # The double support varies (SD ~ 30 ms over the seen stances), heel rise to toe off
+    # barely (3 ms): the fifth toe off follows the heel rise. The unweighted rules would put it
+    # at L strike + median double support, 30 ms off.
+    ds = [0.10, 0.16, 0.12, 0.08, 0.15]
+    rise = [0.250, 0.253, 0.247, 0.251, 0.250]
+    to_true, got = _far_toe_off_case(rise, ds)
     assert got.n_inferred_toe_off["R"] == 1
-    assert np.abs(got.events["R"].toe_off_s - to_true).max() < 0.01
+    inferred = got.events["R"].toe_off_s[4]
+    assert abs(inferred - to_true[4]) < 0.008
+    assert abs((to_true[4] - ds[4] + got.opposite_hs_to_toe_off_s) - to_true[4]) > 0.02
+    # Both equally consistent: the mean of the two.
+    ds = [0.12, 0.13, 0.11, 0.12, 0.10]
+    rise = [0.25, 0.26, 0.24, 0.25, 0.23]
+    to_true, got = _far_toe_off_case(rise, ds)
+    both = 0.5 * ((to_true[4] - ds[4] + 0.12) + (to_true[4] - rise[4] + 0.25))
+    assert got.events["R"].toe_off_s[4] == pytest.approx(both, abs=0.006)
 
 
 def test_forefoot_point_stays_on_its_path_when_the_lateral_axis_points_along_the_walk():

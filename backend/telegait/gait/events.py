@@ -1171,7 +1171,10 @@ def rocker_events(
     first heel strike after this foot's HEEL-marker heel rise plus the median terminal double
     support (other foot's strike to rocker-point toe off) of that foot's stances (else of both
     feet's) where both are seen, else the heel rise (the end of its plateau) plus the median
-    interval from heel rise to the rocker-point toe off, chosen the same way. A
+    interval from heel rise to the rocker-point toe off, chosen the same way; where the foot's
+    own stances give both intervals (3 or more each), the two rules are averaged with weights
+    the inverse squared spread (scaled MAD) of each interval over them (a hemiparetic foot's
+    terminal double support varies more than its heel rise to toe off, or the other way). A
     heel rise without an Alg. 6 toe off seeds the toe-off search at the forefoot point's first
     sample faster than 300 mm/s. Without such stances the events are
     left out (never invented). Refinements moving an event by more than 100 ms are discarded.
@@ -1266,6 +1269,10 @@ def rocker_events(
         # the foot's own interval (a hemiparetic side differs), else both feet's
         own_rise = _median_of(rise_iv, s) if len(rise_iv[s]) >= 3 else interval
         own_opp = _median_of(opp_iv, s) if len(opp_iv[s]) >= 3 else opp_interval
+        both_own = len(rise_iv[s]) >= 3 and len(opp_iv[s]) >= 3
+        w_rise, w_opp = (
+            (_inverse_spread(rise_iv[s]), _inverse_spread(opp_iv[s])) if both_own else (0, 0)
+        )
         for r in marker_events[s].heel_rise_s:
             seen = [k for k, t in enumerate(to) if np.isfinite(r) and r < t < r + 0.4]
             if seen and own_opp is not None:
@@ -1276,7 +1283,10 @@ def rocker_events(
                 continue
             h = _first_in(hs_all.get(o), r, r + 0.4)
             if h is not None and own_opp is not None:
-                to.append(float(h + own_opp))
+                est = float(h + own_opp)
+                if both_own and own_rise is not None:
+                    est = (w_opp * est + w_rise * float(r + own_rise)) / (w_opp + w_rise)
+                to.append(est)
             elif own_rise is not None:
                 to.append(float(r + own_rise))
             else:
@@ -1338,6 +1348,13 @@ def _first_in(times: NDArray[np.float64] | None, lo: float, hi: float) -> float 
         return None
     sel = np.sort(times[(times > lo) & (times < hi)])
     return float(sel[0]) if sel.size else None
+
+
+def _inverse_spread(values: list[float]) -> float:
+    """1 / (1.4826 MAD)^2 of intervals (s), their spread floored at 1 ms: a weight."""
+    x = np.asarray(values, dtype=np.float64)
+    spread = 1.4826 * float(np.median(np.abs(x - np.median(x))))
+    return 1.0 / max(spread, 1e-3) ** 2
 
 
 def _median_of(values: dict[str, list[float]], side: str | None) -> float | None:
