@@ -961,7 +961,7 @@ def kink_time_s(
     if stance == "either" and still is not None and rolling is not None:
         near = abs(rolling.t_s - still.t_s) <= rolling_max_shift_s
         return rolling.t_s if near and rolling.bic < still.bic else still.t_s
-    fit = still or rolling
+    fit = still if still is not None else rolling
     return fit.t_s if fit is not None else None
 
 
@@ -1269,9 +1269,11 @@ def rocker_events(
         # the foot's own interval (a hemiparetic side differs), else both feet's
         own_rise = _median_of(rise_iv, s) if len(rise_iv[s]) >= 3 else interval
         own_opp = _median_of(opp_iv, s) if len(opp_iv[s]) >= 3 else opp_interval
-        both_own = len(rise_iv[s]) >= 3 and len(opp_iv[s]) >= 3
-        w_rise, w_opp = (
-            (_inverse_spread(rise_iv[s]), _inverse_spread(opp_iv[s])) if both_own else (0, 0)
+        # Where the foot's own stances give both intervals, both rules, weighed by their spread.
+        weights = (
+            (_inverse_spread(opp_iv[s]), _inverse_spread(rise_iv[s]))
+            if len(rise_iv[s]) >= 3 and len(opp_iv[s]) >= 3
+            else None
         )
         for r in marker_events[s].heel_rise_s:
             seen = [k for k, t in enumerate(to) if np.isfinite(r) and r < t < r + 0.4]
@@ -1284,7 +1286,8 @@ def rocker_events(
             h = _first_in(hs_all.get(o), r, r + 0.4)
             if h is not None and own_opp is not None:
                 est = float(h + own_opp)
-                if both_own and own_rise is not None:
+                if weights is not None and own_rise is not None:
+                    w_opp, w_rise = weights
                     est = (w_opp * est + w_rise * float(r + own_rise)) / (w_opp + w_rise)
                 to.append(est)
             elif own_rise is not None:
